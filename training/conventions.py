@@ -21,7 +21,9 @@ Rusinkiewicz parametrisation (Rusinkiewicz 1998)
     Inverse: ``wi = R_z(phi_h) R_y(theta_h) d`` and ``wo = 2 (wi.h) h - wi``.
     Swapping wi and wo keeps h and maps phi_d to phi_d + pi (reciprocity).
     ``cos(theta_i) = cos(theta_d) cos(theta_h) - sin(theta_d) cos(phi_d) sin(theta_h)``.
-    Degenerate case ``wi = -wo`` (both grazing, opposite): h is set to n.
+    Degenerate cases: ``wi = -wo`` (both grazing, opposite): h is set to n. Where
+    ``sin(theta_h) <= 1e-6`` (h within 1e-6 rad of n, e.g. mirror pairs) phi_h is undefined
+    and taken as 0, so rounding noise cannot rotate d (shaders must do the same).
 Network input ("hd6")
     6 values ``(h_x, h_y, h_z, d_x, d_y, d_z)``. Isotropic networks (input "hd6") take
     ``phi_h = 0``, so ``h = (sin theta_h, 0, cos theta_h)``; ``d`` is unchanged (it is
@@ -42,6 +44,8 @@ import numpy as np
 
 HALF_PI = math.pi / 2
 _EPS = 1e-12
+PHI_H_SNAP = 1e-6
+"""below this sin(theta_h), phi_h is taken as 0"""
 
 
 def _xp(x: Any) -> Any:
@@ -108,6 +112,9 @@ def half_diff_vectors(wi: Any, wo: Any) -> tuple[Any, Any]:
     n[..., 2] = 1.0
     h = xp.where(norm > 1e-7, s / xp.where(norm > 1e-7, norm, xp.ones_like(norm)), n)
     theta_h, phi_h = vector_to_spherical(h)
+    # phi_h is undefined at h = n: snap it to 0 there so float32 and float64 agree
+    sin_h = xp.sqrt(h[..., 0] ** 2 + h[..., 1] ** 2)
+    phi_h = xp.where(sin_h > PHI_H_SNAP, phi_h, xp.zeros_like(phi_h))
     d = _rot_y(xp, _rot_z(xp, wi, -phi_h), -theta_h)
     return h, d
 

@@ -92,7 +92,7 @@ def n_weights(hidden: Sequence[int] = (21, 21)) -> int:
 
 
 def unflatten(flat: Tensor, hidden: Sequence[int] = (21, 21)) -> list[tuple[Tensor, Tensor]]:
-    """(K, P) or (P,) flat weights -> list of (W (K, out, in), b (K, out)) in the documented order."""
+    """(K, P) or (P,) flat weights -> [(W (K, out, in), b (K, out))] in the documented order."""
     squeeze = flat.dim() == 1
     if squeeze:
         flat = flat[None]

@@ -35,7 +35,9 @@ def to_bytes(weights: NetworkWeights) -> bytes:
     return header + weights.flat().astype("<f4").tobytes()
 
 
-def from_bytes(data: bytes, where: str = "<bytes>", name: str = "", source: str = "") -> NetworkWeights:
+def from_bytes(
+    data: bytes, where: str = "<bytes>", name: str = "", source: str = ""
+) -> NetworkWeights:
     def bad(problem: str) -> FormatError:
         return FormatError(where, problem)
 

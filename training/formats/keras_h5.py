@@ -33,8 +33,17 @@ def _dense_names(f, path) -> list[str]:
 
 
 def _datasets(group) -> dict:
-    out = {}
-    group.visititems(lambda name, obj: out.setdefault(name.rsplit("/", 1)[-1], obj))
+    import h5py
+
+    out: dict = {}
+    if not isinstance(group, h5py.Group):
+        return out
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset):
+            out.setdefault(name.rsplit("/", 1)[-1], obj)
+
+    group.visititems(visit)  # a callback returning non-None would stop the walk
     return out
 
 
@@ -85,7 +94,9 @@ def to_bytes(weights: NetworkWeights) -> bytes:
         f.attrs["layer_names"] = np.array([n.encode() for n in names])
         for n, (w, b) in zip(names, weights.layers):
             g = f.create_group(f"{n}/{n}")
-            f[n].attrs["weight_names"] = np.array([f"{n}/kernel:0".encode(), f"{n}/bias:0".encode()])
+            f[n].attrs["weight_names"] = np.array(
+                [f"{n}/kernel:0".encode(), f"{n}/bias:0".encode()]
+            )
             g.create_dataset("kernel:0", data=w.T.astype(np.float32))
             g.create_dataset("bias:0", data=b.astype(np.float32))
     return buf.getvalue()

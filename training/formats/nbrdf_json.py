@@ -91,7 +91,8 @@ def from_document(doc: Any, where: str = "<document>") -> NetworkWeights:
             b = np.asarray(layer["bias"], dtype=np.float64)
         except (TypeError, ValueError) as e:
             raise bad(f"layer {j}: weight/bias are not rectangular arrays of numbers ({e})") from e
-        if np.any(np.abs(w[np.isfinite(w)]) > np.finfo(np.float32).max):
+        both = np.concatenate([w.ravel(), b.ravel()])
+        if np.any(np.abs(both[np.isfinite(both)]) > np.finfo(np.float32).max):
             raise bad(f"layer {j}: values overflow float32")
         parsed.append((w.astype(np.float32), b.astype(np.float32)))
     try:
@@ -135,5 +136,3 @@ def read(path: str | os.PathLike) -> NetworkWeights:
             return loads(f.read(), str(path))
     except OSError as e:
         raise FormatError(path, f"cannot read ({e.strerror or e})") from e
-
-

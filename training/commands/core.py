@@ -1,0 +1,139 @@
+"""Core commands: ``data fetch``, ``materials``, ``convert``, ``info``, ``vectors``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    data = sub.add_parser("data", help="fetch the input data")
+    data_sub = data.add_subparsers(dest="data_command", metavar="SUBCOMMAND", required=True)
+    fetch = data_sub.add_parser(
+        "fetch", help="download released NBRDFs and RGL measurements into the data dir"
+    )
+    fetch.add_argument(
+        "--from",
+        dest="source",
+        default=None,
+        metavar="PATH_OR_URL",
+        help="local folder or http(s) base URL laid out like shared/data (default: public sources)",
+    )
+    fetch.add_argument(
+        "--data-dir", type=Path, default=None, help="default: $NBRDF_DATA_DIR or ./data"
+    )
+    fetch.set_defaults(func=cmd_fetch)
+
+    mats = sub.add_parser("materials", help="list the material library")
+    mats.add_argument("--data-dir", type=Path, default=None)
+    mats.add_argument("--json", action="store_true", help="machine-readable output")
+    mats.set_defaults(func=cmd_materials)
+
+    conv = sub.add_parser("convert", help="convert NBRDF weights between formats (by suffix)")
+    conv.add_argument("input", help=".h5, .nbrdf.json, .nbrdf.bin, or a library material name")
+    conv.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help=".nbrdf.json, .nbrdf.bin, .h5, or a folder ending in / for npy",
+    )
+    conv.add_argument("--data-dir", type=Path, default=None)
+    conv.set_defaults(func=cmd_convert)
+
+    info = sub.add_parser("info", help="describe a weights file or library material")
+    info.add_argument("input")
+    info.add_argument("--data-dir", type=Path, default=None)
+    info.set_defaults(func=cmd_info)
+
+    vec = sub.add_parser("vectors", help="regenerate (or --check) the golden MLP vectors")
+    vec.add_argument("--check", action="store_true", help="fail if the committed file differs")
+    vec.add_argument("-o", "--output", type=Path, default=None)
+    vec.set_defaults(func=cmd_vectors)
+
+
+def _data_dir(args) -> Path:
+    from training.data import default_data_dir
+
+    return Path(args.data_dir) if args.data_dir else default_data_dir()
+
+
+def load_any(spec: str, data_dir: Path):
+    """A weights file path, or the name of a library material -> NetworkWeights."""
+    from training.formats import load_weights
+
+    if Path(spec).suffix or "/" in spec:
+        return load_weights(spec)
+    from training.library import Library
+
+    return Library(data_dir).load(spec)
+
+
+def cmd_fetch(args) -> int:
+    from training.data import fetch
+
+    dest = _data_dir(args)
+    report = fetch(dest, args.source)
+    print(report)
+    return 0
+
+
+def cmd_materials(args) -> int:
+    from training.library import Library
+
+    lib = Library(_data_dir(args))
+    rows = [{"name": m.name, "database": m.database} for m in lib]
+    if args.json:
+        json.dump(rows, sys.stdout, indent=1)
+        print()
+    else:
+        for r in rows:
+            print(f"{r['database']:8s} {r['name']}")
+        print(f"{len(rows)} materials")
+    return 0
+
+
+def cmd_convert(args) -> int:
+    from training.formats import mitsuba_npy, save_weights
+
+    weights = load_any(args.input, _data_dir(args))
+    out = str(args.output)
+    if out.endswith("/") or Path(out).is_dir():
+        mitsuba_npy.write(weights, out, weights.name or "material")
+    else:
+        save_weights(weights, out)
+    print(f"wrote {out} ({weights.n_weights} weights, hidden {list(weights.hidden)})")
+    return 0
+
+
+def cmd_info(args) -> int:
+    weights = load_any(args.input, _data_dir(args))
+    info = {
+        "name": weights.name,
+        "source": weights.source,
+        "input": weights.input_kind,
+        "hidden": list(weights.hidden),
+        "n_weights": weights.n_weights,
+        "bytes_float32": 4 * weights.n_weights,
+    }
+    print(json.dumps(info, indent=1))
+    return 0
+
+
+def cmd_vectors(args) -> int:
+    from training import golden
+
+    path = args.output or golden.GOLDEN_PATH
+    text = golden.dumps(golden.make())
+    if args.check:
+        if not Path(path).is_file() or Path(path).read_text() != text:
+            print(f"{path} is out of date: run 'nbrdf vectors'", file=sys.stderr)
+            return 1
+        print(f"{path} is up to date")
+        return 0
+    from training.formats.errors import atomic_write_text
+
+    atomic_write_text(path, text)
+    print(f"wrote {path}")
+    return 0

@@ -9,7 +9,7 @@ dev=0
 VENV=${NBRDF_VENV:-.venv}
 PYTHON=${PYTHON:-python3}
 
-if [ "$dev" = 1 ]; then bash scripts/install_system_deps.sh --browser; else bash scripts/install_system_deps.sh; fi
+if [ "$dev" = 1 ]; then bash scripts/install_system_deps.sh --dev; else bash scripts/install_system_deps.sh; fi
 
 stamp="$VENV/.installed-$dev"
 if [ -f "$stamp" ] && [ "$stamp" -nt pyproject.toml ]; then

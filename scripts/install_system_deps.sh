@@ -2,12 +2,13 @@
 # Installs the Debian packages nbrdf-explorer needs, only when some are missing.
 #   libegl1 libgl1 libgl1-mesa-dri : headless moderngl through EGL (Mesa llvmpipe on CPU)
 #   libllvm19                      : Mitsuba 3's llvm_ad_rgb variant (system LLVM 14/15 crash it)
-#   chromium libatomic1            : browser tests (only with --browser)
-# Usage: scripts/install_system_deps.sh [--browser]
+#   chromium libatomic1            : browser tests        } only with --dev
+#   docker-compose                 : compose-file check   }
+# Usage: scripts/install_system_deps.sh [--dev]
 # Runs apt-get as root, or through sudo; does nothing when everything is present.
 set -euo pipefail
 pkgs=(libegl1 libgl1 libgl1-mesa-dri libllvm19)
-if [ "${1:-}" = "--browser" ]; then pkgs+=(chromium libatomic1); fi
+if [ "${1:-}" = "--dev" ]; then pkgs+=(chromium libatomic1 docker-compose); fi
 
 missing=()
 for p in "${pkgs[@]}"; do

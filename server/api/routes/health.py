@@ -1,0 +1,50 @@
+"""GET /api/health: status, versions and what is loaded."""
+
+from __future__ import annotations
+
+import platform
+from importlib.metadata import PackageNotFoundError, version
+
+from fastapi import APIRouter, Request
+
+router = APIRouter(tags=["health"])
+
+
+def _v(pkg: str) -> str | None:
+    try:
+        return version(pkg)
+    except PackageNotFoundError:
+        return None
+
+
+@router.get("/health")
+def health(request: Request) -> dict:
+    s = request.app.state
+    catalog, renders = s.catalog, s.renders
+    released = len(catalog.library) if catalog.library is not None else 0
+    return {
+        "status": "ok",
+        "versions": {
+            "nbrdf-explorer": _v("nbrdf-explorer"),
+            "python": platform.python_version(),
+            **{p: _v(p) for p in ("numpy", "torch", "fastapi", "moderngl")},
+        },
+        "loaded": {
+            "source": catalog.source,
+            "materials": len(catalog.builtin_names()),
+            "released_weights": released,
+            "bundle": catalog.bundle is not None,
+            "bundle_path": catalog.bundle_state.path,
+            "bundle_error": catalog.bundle_state.error,
+            "saved_materials": len(s.store.names()),
+            "gl_renderer": renders.renderer.renderer_name if renders.available else None,
+            "gl_error": renders.error,
+            "importance_sampling": s.importance.available,
+            "importance_sampling_error": s.importance.error,
+        },
+        "render_cache": {
+            "enabled": renders.cache_items > 0,
+            "hits": renders.hits,
+            "misses": renders.misses,
+        },
+    }

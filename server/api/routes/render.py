@@ -1,0 +1,111 @@
+"""GET/POST /api/render: a sphere under one directional light, rendered by moderngl on the
+headless EGL context with the shared GLSL MLP (frame in ``server.render.shaders``).
+
+PNG: round(255 clip(L, 0, 1)^(1/2.2)); ``format=npy``: the linear float32 (size, size, 3) image.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Query, Response
+
+from server.api.deps import CatalogDep, LatentDep, RenderDep, SettingsDep
+from server.api.schemas import RenderIn
+from server.render.gl import GGXParams, RenderParams
+from server.render.service import encode_npy, encode_png
+from server.services.errors import Invalid
+from server.services.latent import check_latent
+from server.settings import Settings
+from training.analytic import GGX, parse_spec
+from training.formats import nbrdf_json
+from training.weights import NetworkWeights
+
+router = APIRouter(tags=["render"])
+MAX_GL_WIDTH = 256
+IMAGE = {200: {"content": {"image/png": {}, "application/octet-stream": {}}}}
+
+
+def _params(settings: Settings, size: int, theta: float, phi: float, exposure: float):
+    if size > settings.max_render_size:
+        raise Invalid(
+            f"size {size} is over the limit {settings.max_render_size} (NBRDF_MAX_RENDER_SIZE)"
+        )
+    return RenderParams(size=size, light_theta=theta, light_phi=phi, exposure=exposure)
+
+
+def _check_gl(w: NetworkWeights) -> NetworkWeights:
+    if len(w.hidden) != 2 or max(w.hidden) > MAX_GL_WIDTH:
+        raise Invalid(
+            f"the GL renderer takes two hidden layers of at most {MAX_GL_WIDTH} units, "
+            f"got hidden {list(w.hidden)}"
+        )
+    return w
+
+
+def _reply(img, fmt: str, name: str) -> Response:
+    if fmt == "npy":
+        return Response(
+            encode_npy(img),
+            media_type="application/octet-stream",
+            headers={"Content-Disposition": f'attachment; filename="{name}.npy"'},
+        )
+    return Response(encode_png(img), media_type="image/png")
+
+
+Size = Annotated[int, Query(ge=1, description="image edge in pixels")]
+Theta = Annotated[float, Query(ge=0, le=180, allow_inf_nan=False, description="degrees")]
+Phi = Annotated[float, Query(ge=-360, le=360, allow_inf_nan=False, description="degrees")]
+Exposure = Annotated[float, Query(ge=0, le=1e6, allow_inf_nan=False)]
+
+
+@router.get("/render", responses=IMAGE, response_class=Response)
+def render_get(
+    catalog: CatalogDep,
+    renders: RenderDep,
+    settings: SettingsDep,
+    material: str | None = None,
+    analytic: Annotated[str | None, Query(description="e.g. ggx:alpha=0.1,kd=0.5,ks=0.04")] = None,
+    size: Size = 256,
+    light_theta: Theta = 45.0,
+    light_phi: Phi = 0.0,
+    exposure: Exposure = 1.0,
+    format: Literal["png", "npy"] = "png",
+) -> Response:
+    """Render a material of the catalog (``material``) or an analytic GGX (``analytic``)."""
+    params = _params(settings, size, light_theta, light_phi, exposure)
+    if (material is None) == (analytic is None):
+        raise Invalid("give exactly one of material= or analytic=")
+    if analytic is not None:
+        try:
+            brdf = parse_spec(analytic)
+        except ValueError as e:
+            raise Invalid(str(e)) from None
+        if not isinstance(brdf, GGX):
+            raise Invalid(f"the GL renderer draws analytic ggx only, got {brdf.model}")
+        ggx = GGXParams(alpha=brdf.alpha, kd=tuple(brdf.kd), ks=tuple(brdf.ks))
+        return _reply(renders.ggx(ggx, params), format, "ggx")
+    w = _check_gl(catalog.weights(material))
+    return _reply(renders.nbrdf(w, params), format, material)
+
+
+@router.post("/render", responses=IMAGE, response_class=Response)
+def render_post(
+    body: RenderIn,
+    catalog: CatalogDep,
+    latent: LatentDep,
+    renders: RenderDep,
+    settings: SettingsDep,
+) -> Response:
+    """Render from exactly one of ``latent``, ``weights`` (a .nbrdf.json document), ``material``."""
+    given = [k for k in ("latent", "weights", "material") if getattr(body, k) is not None]
+    if len(given) != 1:
+        raise Invalid(f"give exactly one of latent, weights, material (got {given or 'none'})")
+    params = _params(settings, body.size, body.light_theta, body.light_phi, body.exposure)
+    if body.latent is not None:
+        w = latent.decode(check_latent(latent.bundle, body.latent)[None])[0]
+    elif body.weights is not None:
+        w = nbrdf_json.from_document(body.weights, where="weights")
+    else:
+        w = catalog.weights(body.material)
+    return _reply(renders.nbrdf(_check_gl(w), params), body.format, w.name or "render")

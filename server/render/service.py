@@ -1,0 +1,107 @@
+"""The render service: owns the one GL context on one dedicated thread (GL contexts are not
+thread-safe, so every GL call is serialised through that thread), an LRU cache of images keyed
+by a SHA-256 of the weights and the render parameters, and PNG / npy encoding."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import threading
+from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from server.render.gl import GGXParams, GLRenderer, RenderParams
+from server.services.errors import Unavailable
+from training.weights import NetworkWeights
+
+
+def to_display_u8(linear: np.ndarray, gamma: float = 2.2) -> np.ndarray:
+    """(H, W, 3) linear radiance -> uint8 sRGB-ish display values: round(255 clip(L, 0, 1)^(1/g)),
+    the quantised ``training.render.to_display``."""
+    v = np.clip(linear, 0.0, 1.0) ** (1.0 / gamma)
+    return np.round(v * 255.0).astype(np.uint8)
+
+
+def encode_png(linear: np.ndarray) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(to_display_u8(linear), "RGB").save(buf, "PNG", compress_level=1)
+    return buf.getvalue()
+
+
+def encode_npy(linear: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, np.ascontiguousarray(linear, dtype="<f4"))
+    return buf.getvalue()
+
+
+def cache_key(kind: str, payload: bytes, params: RenderParams) -> str:
+    h = hashlib.sha256(kind.encode())
+    h.update(payload)
+    h.update(repr(params).encode())
+    return h.hexdigest()
+
+
+class RenderService:
+    def __init__(
+        self, cache_items: int = 256, shader_cache_dir: Path | None = None, enabled: bool = True
+    ):
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nbrdf-gl")
+        self.error: str | None = None if enabled else "disabled by NBRDF_GL=false"
+        self.renderer: GLRenderer | None = None
+        if enabled:
+            try:
+                self.renderer = self._pool.submit(GLRenderer, shader_cache_dir).result()
+            except Exception as e:  # no EGL / driver: the API still works, renders answer 503
+                self.error = f"{type(e).__name__}: {e}"
+        self.cache_items = cache_items
+        self._cache: OrderedDict[str, np.ndarray] = OrderedDict()
+        self._lock = threading.Lock()
+        self.hits = 0
+        self.misses = 0
+
+    @property
+    def available(self) -> bool:
+        return self.renderer is not None
+
+    def _run(self, fn, *args) -> np.ndarray:
+        if self.renderer is None:
+            raise Unavailable(f"no GL context for renders ({self.error})")
+        return self._pool.submit(fn, *args).result()
+
+    def _cached(self, key: str, fn, *args) -> np.ndarray:
+        if self.cache_items > 0:
+            with self._lock:
+                if key in self._cache:
+                    self._cache.move_to_end(key)
+                    self.hits += 1
+                    return self._cache[key]
+        img = self._run(fn, *args)
+        img.setflags(write=False)
+        if self.cache_items > 0:
+            with self._lock:
+                self.misses += 1
+                self._cache[key] = img
+                while len(self._cache) > self.cache_items:
+                    self._cache.popitem(last=False)
+        return img
+
+    def nbrdf(self, weights: NetworkWeights, params: RenderParams) -> np.ndarray:
+        """(size, size, 3) float32 linear radiance; cached by weights and parameters."""
+        payload = weights.flat().tobytes() + repr((weights.hidden, weights.anisotropic)).encode()
+        key = cache_key("nbrdf", payload, params)
+        return self._cached(key, lambda: self.renderer.render_nbrdf(weights, params))
+
+    def ggx(self, ggx: GGXParams, params: RenderParams) -> np.ndarray:
+        key = cache_key("ggx", repr(ggx).encode(), params)
+        return self._cached(key, lambda: self.renderer.render_ggx(ggx, params))
+
+    def close(self) -> None:
+        if self.renderer is not None:
+            self._pool.submit(self.renderer.release).result()
+            self.renderer = None
+        self._pool.shutdown(wait=True)

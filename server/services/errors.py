@@ -1,0 +1,32 @@
+"""Service-level errors; ``server.errors`` maps each to an HTTP status with a JSON body."""
+
+from __future__ import annotations
+
+
+class ServiceError(Exception):
+    """Base: ``status`` is the HTTP status the API answers with; ``str(e)`` the message."""
+
+    status = 500
+
+
+class NotFound(ServiceError):
+    status = 404
+
+
+class Invalid(ServiceError):
+    """Input that passed the schema but cannot be used (wrong latent length for the bundle...)."""
+
+    status = 422
+
+
+class Conflict(ServiceError):
+    status = 409
+
+
+class Unavailable(ServiceError):
+    """A part that is not loaded (no bundle, no GL context, no importance sampling)."""
+
+    status = 503
+
+
+NO_BUNDLE = "no autoencoder bundle loaded"

@@ -1,0 +1,57 @@
+"""Server settings from the environment (``NBRDF_`` prefix), e.g. ``NBRDF_DATA_DIR=/data``.
+
+``get_settings()`` is cached; tests build their own ``Settings(...)`` and pass it to
+``create_app(settings)`` (or override the dependency with ``app.dependency_overrides``).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _default_data_dir() -> Path:
+    from training.data import default_data_dir
+
+    return default_data_dir()
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="NBRDF_", extra="ignore")
+
+    data_dir: Path = Field(default_factory=_default_data_dir)
+    """fetched data (``data_dir/nbrdf/<db>/*.h5``); without it materials come from the bundle"""
+    bundle_dir: Path | None = None
+    """autoencoder bundle folder; None = ``training.bundle.BUNDLE_DIR`` (the committed default)"""
+    use_data: bool = True
+    """load the released weights from ``data_dir`` when present (False: bundle only)"""
+    db_path: Path | None = None
+    """SQLite file of user-saved materials; None = ``data_dir/saved_materials.sqlite3``"""
+    web_dir: Path = REPO / "web"
+    """static browser app served at ``/``"""
+    max_render_size: int = Field(1024, ge=8, le=4096)
+    """largest render edge in pixels; bigger requests get 422"""
+    render_cache: bool = True
+    """cache rendered images keyed by a hash of weights and parameters"""
+    render_cache_items: int = Field(256, ge=0)
+    """images kept in the render cache (LRU)"""
+    max_body_bytes: int = Field(1_000_000, ge=1024)
+    """request bodies larger than this are rejected with 413"""
+    max_batch: int = Field(64, ge=1)
+    """most materials one generate / interpolate request may produce"""
+    gl: bool = True
+    """create the headless EGL context (False: render endpoints answer 503)"""
+
+    @property
+    def database_path(self) -> Path:
+        return self.db_path if self.db_path is not None else self.data_dir / "saved_materials.sqlite3"
+
+
+@lru_cache
+def get_settings() -> Settings:
+    return Settings()

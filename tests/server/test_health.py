@@ -1,0 +1,44 @@
+from __future__ import annotations
+
+
+def test_health_reports_what_is_loaded(client):
+    r = client.get("/api/health")
+    assert r.status_code == 200
+    body = r.json()
+    assert body["status"] == "ok"
+    assert body["versions"]["fastapi"]
+    loaded = body["loaded"]
+    assert loaded["source"] in ("data", "bundle")
+    assert loaded["released_weights"] == 159
+    assert loaded["gl_renderer"]  # a real EGL context
+    assert loaded["bundle"] is (loaded["bundle_error"] is None)
+
+
+def test_static_assets(client):
+    r = client.get("/glsl/nbrdf_mlp.glsl")
+    assert r.status_code == 200
+    assert "nbrdf_fr" in r.text
+    assert not any(line.startswith("#version") for line in r.text.splitlines())
+    r = client.get("/golden/golden_vectors.json")
+    assert r.status_code == 200
+    assert len(r.json()["cases"]) == 300
+    r = client.get("/")
+    assert r.status_code == 200
+    assert "text/html" in r.headers["content-type"]
+    assert client.get("/docs").status_code == 200
+    assert "/api/decode" in client.get("/openapi.json").json()["paths"]
+
+
+def test_unknown_route_is_json_404(client):
+    r = client.get("/api/no-such-thing")
+    assert r.status_code == 404
+    assert r.json() == {"detail": "Not Found"}
+
+
+def test_request_body_over_limit_is_413(client):
+    r = client.post(
+        "/api/decode", content=b"[" + b"0," * 600_000 + b"0]",
+        headers={"content-type": "application/json"},
+    )  # fmt: skip
+    assert r.status_code == 413
+    assert "larger than 1000000 bytes" in r.json()["detail"]

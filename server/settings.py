@@ -49,7 +49,9 @@ class Settings(BaseSettings):
 
     @property
     def database_path(self) -> Path:
-        return self.db_path if self.db_path is not None else self.data_dir / "saved_materials.sqlite3"
+        if self.db_path is not None:
+            return self.db_path
+        return self.data_dir / "saved_materials.sqlite3"
 
 
 @lru_cache

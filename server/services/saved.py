@@ -95,14 +95,16 @@ class SavedStore:
 
     def get(self, name: str) -> SavedMaterial:
         with self._lock:
-            row = self.db.execute("SELECT * FROM saved_materials WHERE name = ?", (name,)).fetchone()
+            cur = self.db.execute("SELECT * FROM saved_materials WHERE name = ?", (name,))
+            row = cur.fetchone()
         if row is None:
             raise NotFound(f"no saved material called {name!r}")
         return self._row(row)
 
     def all(self) -> list[SavedMaterial]:
         with self._lock:
-            rows = self.db.execute("SELECT * FROM saved_materials ORDER BY created, name").fetchall()
+            cur = self.db.execute("SELECT * FROM saved_materials ORDER BY created, name")
+            rows = cur.fetchall()
         return [self._row(r) for r in rows]
 
     def names(self) -> set[str]:

@@ -7,7 +7,7 @@ from urllib.parse import quote
 from fastapi import APIRouter
 
 from server.api.deps import CatalogDep, LatentDep, StoreDep
-from server.api.schemas import SaveIn, SavedList, SavedOut
+from server.api.schemas import SavedList, SavedOut, SaveIn
 from server.services.errors import Conflict, Invalid
 from server.services.latent import check_latent
 from server.services.saved import SavedMaterial

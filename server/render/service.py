@@ -90,6 +90,10 @@ class RenderService:
                     self._cache.popitem(last=False)
         return img
 
+    def renderer_call(self, weights: NetworkWeights, params: RenderParams) -> np.ndarray:
+        """Uncached NBRDF render on the GL thread (benchmarks, tests)."""
+        return self._run(self.renderer.render_nbrdf, weights, params)
+
     def nbrdf(self, weights: NetworkWeights, params: RenderParams) -> np.ndarray:
         """(size, size, 3) float32 linear radiance; cached by weights and parameters."""
         payload = weights.flat().tobytes() + repr((weights.hidden, weights.anisotropic)).encode()

@@ -1,0 +1,135 @@
+"""Golden images: the moderngl render (real EGL context) equals the torch reference render
+(``training.render.render_directional`` in float64) of the same material.
+
+Stated tolerance: linear radiance within rtol 2e-4, atol 1e-5 at every pixel (measured on
+llvmpipe: relative error <= 4e-5 where L > 0.01); the PNG within 1 level of 255 of
+round(255 to_display(L_torch)) (rounding boundaries)."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+import torch
+from PIL import Image
+
+from training import render as R
+from training.analytic import ggx_fr
+from training.formats import keras_h5, nbrdf_json
+
+GOLDEN = [  # material, size, light_theta, light_phi, exposure
+    ("blue-acrylic", 48, 45.0, 0.0, 1.0),
+    ("chrome", 40, 70.0, -120.0, 2.0),
+    ("gold-metallic-paint", 32, 20.0, 90.0, 0.5),
+]
+
+
+def torch_reference(flat: np.ndarray, size: int, theta: float, phi: float, ex: float):
+    geom = R.sphere_geometry(size, dtype=torch.float64)
+    fr = R.nbrdf_fr(torch.tensor(flat, dtype=torch.float64)[None])
+    return R.render_directional(fr, geom, theta, phi, ex)[0].numpy()
+
+
+def npy(r) -> np.ndarray:
+    assert r.status_code == 200, r.text
+    return np.load(io.BytesIO(r.content))
+
+
+@pytest.mark.parametrize("name,size,theta,phi,ex", GOLDEN)
+def test_render_equals_torch_reference(client, settings, name, size, theta, phi, ex):
+    q = f"material={name}&size={size}&light_theta={theta}&light_phi={phi}&exposure={ex}"
+    img = npy(client.get(f"/api/render?{q}&format=npy"))
+    assert img.dtype == np.float32 and img.shape == (size, size, 3)
+    w = keras_h5.read(settings.data_dir / "nbrdf" / "merl" / f"{name}.h5")
+    ref = torch_reference(w.flat(), size, theta, phi, ex)
+    assert ref.max() > 0.05  # a lit sphere, not an all-black image
+    np.testing.assert_allclose(img, ref, rtol=2e-4, atol=1e-5)
+    png = client.get(f"/api/render?{q}")
+    assert png.status_code == 200 and png.headers["content-type"] == "image/png"
+    u8 = np.asarray(Image.open(io.BytesIO(png.content)).convert("RGB")).astype(int)
+    ref_u8 = np.round(R.to_display(torch.from_numpy(ref)).numpy() * 255).astype(int)
+    assert np.abs(u8 - ref_u8).max() <= 1
+    assert u8[0, 0].tolist() == [0, 0, 0]  # black background
+
+
+def test_ggx_render_equals_torch_reference(client):
+    spec = "ggx:alpha=0.15,kd=0.5/0.2/0.1,ks=0.04"
+    img = npy(client.get(f"/api/render?analytic={spec}&size=40&light_theta=30&format=npy"))
+    geom = R.sphere_geometry(40, dtype=torch.float64)
+    kd = torch.tensor([0.5, 0.2, 0.1], dtype=torch.float64)
+    ks = torch.full((3,), 0.04, dtype=torch.float64)
+    ref = R.render_directional(lambda wi, wo: ggx_fr(wi, wo, 0.15, kd, ks), geom, 30.0).numpy()
+    np.testing.assert_allclose(img, ref, rtol=2e-4, atol=1e-5)
+
+
+def test_post_render_with_weights_equals_get(client):
+    doc = client.get("/api/materials/chrome/weights").json()
+    body = {"weights": doc, "size": 32, "light_theta": 60, "format": "npy"}
+    a = npy(client.post("/api/render", json=body))
+    b = npy(client.get("/api/render?material=chrome&size=32&light_theta=60&format=npy"))
+    np.testing.assert_array_equal(a, b)
+
+
+def test_render_cache_hits_on_repeat(client):
+    before = client.get("/api/health").json()["render_cache"]
+    for _ in range(2):
+        assert client.get("/api/render?material=nickel&size=24").status_code == 200
+    after = client.get("/api/health").json()["render_cache"]
+    assert after["misses"] == before["misses"] + 1
+    assert after["hits"] == before["hits"] + 1
+
+
+def test_light_below_the_horizon_is_black_on_the_far_side(client):
+    img = npy(client.get("/api/render?material=blue-acrylic&size=32&light_theta=90&format=npy"))
+    assert img[:, :15].max() == 0  # x < 0: n.l < 0 for a light along +x
+    assert img[:, 17:].max() > 0
+
+
+@pytest.mark.parametrize(
+    "query,msg",
+    [
+        ("material=chrome&size=5000", "over the limit"),
+        ("material=chrome&size=0", "greater than or equal"),
+        ("material=chrome&light_theta=nan", "finite"),
+        ("size=32", "exactly one of"),
+        ("material=chrome&analytic=ggx", "exactly one of"),
+        ("analytic=lambert", "ggx only"),
+        ("analytic=ggx:alpha=-1", "alpha"),
+    ],
+)
+def test_render_bad_parameters_are_422(client, query, msg):
+    r = client.get(f"/api/render?{query}")
+    assert r.status_code == 422
+    assert msg in str(r.json()["detail"])
+
+
+def test_render_unknown_material_is_404(client):
+    assert client.get("/api/render?material=unobtainium").status_code == 404
+
+
+def test_post_render_rejects_bad_bodies(client):
+    r = client.post("/api/render", json={"size": 16})
+    assert r.status_code == 422 and "exactly one of" in r.json()["detail"]
+    doc = client.get("/api/materials/chrome/weights").json()
+    doc["layers"][0]["bias"][0] = "x"
+    r = client.post("/api/render", json={"weights": doc, "size": 16})
+    assert r.status_code == 422 and "invalid weights" in r.json()["detail"]
+    doc = nbrdf_json.to_document(keras_h5.read(client.app.state.catalog.library.get("chrome").path))
+    r = client.post("/api/render", json={"weights": doc, "size": 16, "surprise": 1})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "surprise"]
+
+
+def test_concurrent_renders_are_serialised_and_correct(client):
+    """16 renders from 8 threads at once on the one GL context: each equals its serial render."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from server.render.gl import RenderParams
+
+    renders = client.app.state.renders
+    w = client.app.state.catalog.weights("blue-acrylic")
+    params = [RenderParams(size=24, light_theta=float(t)) for t in range(5, 85, 5)]
+    with ThreadPoolExecutor(8) as pool:
+        images = list(pool.map(lambda p: renders.renderer_call(w, p), params))
+    for p, img in zip(params, images):
+        np.testing.assert_array_equal(img, renders.renderer_call(w, p))

@@ -215,3 +215,23 @@ export function lerpWeights(a, b, t) {
     layers: a.layers.map((l, j) => ({ nIn: l.nIn, nOut: l.nOut, W: mix(l.W, b.layers[j].W), b: mix(l.b, b.layers[j].b) })),
   };
 }
+
+/**
+ * Nbrdf -> a `.nbrdf.json` version-1 document (for POST /api/library and downloads).
+ * @param {Nbrdf} nb @param {string} [source] @returns {object}
+ */
+export function toDocument(nb, source = "nbrdf-explorer web") {
+  return {
+    format: "nbrdf",
+    version: 1,
+    name: nb.name,
+    source,
+    input: nb.anisotropic ? "hd6-aniso" : "hd6",
+    hidden: nb.layers.slice(0, -1).map((l) => l.nOut),
+    output: "expm1_relu",
+    layers: nb.layers.map((l) => ({
+      weight: Array.from({ length: l.nOut }, (_, r) => Array.from(l.W.subarray(r * l.nIn, (r + 1) * l.nIn))),
+      bias: Array.from(l.b),
+    })),
+  };
+}

@@ -1,0 +1,138 @@
+// @ts-check
+/**
+ * Interpolation between two materials A and B: the slider t decodes through /api/interpolate
+ * in latent space (left sphere) and, beside it, interpolates the weights directly in the
+ * browser (right sphere), so the difference shows; a strip of N steps below.
+ * The URL mirrors the state: /?a=NAME&b=NAME&t=0.3.
+ */
+import * as api from "../api.js";
+import { lerpWeights } from "../gl/pack.js";
+import { SphereRenderer } from "../gl/sphere.js";
+import { SphereView } from "./sphere_view.js";
+import { note, message, busy } from "./status.js";
+
+/** @typedef {import("../gl/pack.js").Nbrdf} Nbrdf */
+
+const STRIP_STEPS = 7;
+const STRIP_SIZE = 96;
+
+/** @param {string} id */
+const $ = (id) => /** @type {any} */ (document.getElementById(id));
+
+export class InterpolateView {
+  /** @param {string} mlp @param {{onChange: () => void, onOpen: (nb: Nbrdf, name: string) => void, features: {bundle: boolean, why: string}}} opts */
+  constructor(mlp, opts) {
+    this.opts = opts;
+    const frame = (/** @type {string} */ id) => (/** @type {number} */ ms, /** @type {string} */ info) => { $(id).textContent = `${ms.toFixed(1)} ms (${info})`; };
+    this.latentView = new SphereView($("interp-latent"), mlp, { size: 256, onFrame: frame("interp-latent-ms") });
+    this.weightView = new SphereView($("interp-weights"), mlp, { size: 256, onFrame: frame("interp-weights-ms") });
+    const stripCanvas = document.createElement("canvas");
+    stripCanvas.width = stripCanvas.height = STRIP_SIZE;
+    this.stripRenderer = new SphereRenderer(stripCanvas, mlp, { variant: "texture" });
+    /** @type {Nbrdf | null} */ this.a = null;
+    /** @type {Nbrdf | null} */ this.b = null;
+    this.t = 0.5;
+    this.latentOk = true;
+    this.seq = 0;
+    /** the t of the image shown in each panel (for tests and the caption) */
+    this.shown = { latent: NaN, weights: NaN };
+    $("interp-t").addEventListener("input", () => this.setT(+$("interp-t").value));
+    $("interp-form").addEventListener("submit", (/** @type {Event} */ ev) => { ev.preventDefault(); this.load($("interp-a").value.trim(), $("interp-b").value.trim(), this.t); });
+    $("interp-show-weights").addEventListener("change", () => { $("interp-weights-panel").hidden = !$("interp-show-weights").checked; });
+    $("interp-open").addEventListener("click", () => this.latentView.renderer.material && this.opts.onOpen(this.latentView.renderer.material, this.latentView.key));
+  }
+
+  get names() {
+    return { a: $("interp-a").value.trim(), b: $("interp-b").value.trim() };
+  }
+
+  /** @param {string} a @param {string} b @param {number} t */
+  async load(a, b, t) {
+    $("interp-a").value = a;
+    $("interp-b").value = b;
+    note($("interp-note"), "");
+    try {
+      const [wa, wb] = await busy($("interp-view"), Promise.all([api.weights(a), api.weights(b)]));
+      this.a = wa;
+      this.b = wb;
+    } catch (e) {
+      note($("interp-note"), `cannot load the endpoints: ${message(e)}`, "error");
+      return;
+    }
+    this.latentOk = true;
+    this.setT(t);
+    this.strip();
+  }
+
+  /** @param {number} t */
+  setT(t) {
+    this.t = Math.min(1, Math.max(0, t));
+    $("interp-t").value = String(this.t);
+    $("interp-t-out").textContent = this.t.toFixed(2);
+    if (!this.a || !this.b) return;
+    const { a, b } = this.names;
+    this.weightView.setMaterial(lerpWeights(this.a, this.b, this.t), `${a}~${b}@${this.t}:weights`);
+    this.shown.weights = this.t;
+    this.opts.onChange();
+    this._latent(a, b, this.t);
+  }
+
+  /** Decode through the server; the newest request wins. @param {string} a @param {string} b @param {number} t */
+  async _latent(a, b, t) {
+    const seq = ++this.seq;
+    try {
+      if (!this.opts.features.bundle) throw new Error(this.opts.features.why);
+      const out = await api.interpolate(a, b, t, "latent");
+      if (seq !== this.seq) return;
+      this.latentView.setMaterial(out.nbrdf[0], `${a}~${b}@${t}`);
+      this.shown.latent = t;
+      const flags = out.flags?.[0] ?? {};
+      const warn = Object.entries(flags).filter(([, v]) => v === true).map(([k]) => k.replaceAll("_", " "));
+      note($("interp-latent-note"), warn.length ? `flags: ${warn.join(", ")}` : "", "info");
+    } catch (e) {
+      if (seq !== this.seq) return;
+      this.latentOk = false;
+      $("interp-latent").dataset.error = message(e);
+      note($("interp-latent-note"), `latent interpolation unavailable: ${message(e)}; the direct weight interpolation is shown on the right`, "error");
+      $("interp-show-weights").checked = true;
+      $("interp-weights-panel").hidden = false;
+    }
+  }
+
+  /** The strip of STRIP_STEPS images, latent space when available, else weights. */
+  async strip() {
+    if (!this.a || !this.b) return;
+    const { a, b } = this.names;
+    const ts = Array.from({ length: STRIP_STEPS }, (_, k) => k / (STRIP_STEPS - 1));
+    /** @type {Nbrdf[]} */
+    let nets;
+    let space = "latent";
+    try {
+      if (!this.opts.features.bundle) throw new Error(this.opts.features.why);
+      nets = (await api.interpolate(a, b, ts, "latent")).nbrdf;
+    } catch {
+      space = "weights";
+      const wa = this.a, wb = this.b;
+      nets = ts.map((t) => lerpWeights(wa, wb, t));
+    }
+    const strip = $("interp-strip");
+    strip.replaceChildren();
+    nets.forEach((nb, k) => {
+      this.stripRenderer.setMaterial(nb);
+      this.stripRenderer.drawDirectional({ lightTheta: 45, lightPhi: 0, exposure: 1 });
+      const c = document.createElement("canvas");
+      c.width = c.height = STRIP_SIZE;
+      /** @type {CanvasRenderingContext2D} */ (c.getContext("2d")).drawImage(/** @type {HTMLCanvasElement} */ (this.stripRenderer.canvas), 0, 0);
+      c.title = `t = ${ts[k].toFixed(2)}`;
+      c.setAttribute("role", "img");
+      c.setAttribute("aria-label", `${space} interpolation at t = ${ts[k].toFixed(2)}`);
+      const fig = document.createElement("figure");
+      const cap = document.createElement("figcaption");
+      cap.textContent = ts[k].toFixed(2);
+      fig.append(c, cap);
+      fig.addEventListener("click", () => this.setT(ts[k]));
+      strip.append(fig);
+    });
+    $("interp-strip-caption").textContent = `${STRIP_STEPS} steps, ${space} space`;
+  }
+}

@@ -1,0 +1,166 @@
+// @ts-check
+/**
+ * The material view: the live WebGL2 sphere (light by dragging or arrow keys, exposure,
+ * directional / environment lighting, resolution, shader variant), the polar lobe and the
+ * theta_h x theta_d slice, and "keep and take away": save to the library, downloads, and a
+ * copyable GLSL snippet (the shared forward pass with this material's weights baked in).
+ */
+import * as api from "../api.js";
+import { packUbo, blockCounts, toDocument } from "../gl/pack.js";
+import { header, bakeWeights } from "../gl/shader_source.js";
+import { SphereView } from "./sphere_view.js";
+import { drawLobe, drawSlice } from "./lobe.js";
+import { showError, note, busy, message } from "./status.js";
+
+/** @typedef {import("../gl/pack.js").Nbrdf} Nbrdf */
+
+/** Exposure slider position (stops, -6..6) <-> multiplier. */
+const stopsToExposure = (/** @type {number} */ s) => Math.pow(2, s);
+
+/** @param {string} id */
+const $ = (id) => /** @type {any} */ (document.getElementById(id));
+
+export class MaterialView {
+  /** @param {string} mlp the shared GLSL source @param {{onChange: () => void, features: {importance: boolean}}} opts */
+  constructor(mlp, opts) {
+    this.mlp = mlp;
+    this.opts = opts;
+    this.name = "";
+    /** @type {Nbrdf | null} */
+    this.nb = null;
+    this.sphere = new SphereView($("sphere"), mlp, {
+      size: 256,
+      interactive: true,
+      onLight: (theta, phi) => this.setLight(theta, phi),
+      onFrame: (ms, info) => { $("frame-ms").textContent = `${ms.toFixed(1)} ms/frame (${info})`; },
+    });
+    const renderer = this.sphere.renderer.gl;
+    const soft = /swiftshader|llvmpipe|software/i.test(String(renderer.getParameter(renderer.RENDERER)) + (renderer.getExtension("WEBGL_debug_renderer_info") ? renderer.getParameter(renderer.getExtension("WEBGL_debug_renderer_info").UNMASKED_RENDERER_WEBGL) : ""));
+    if (!soft) { $("resolution").value = "512"; this.sphere.setSize(512); }
+    $("light-theta").addEventListener("input", () => this.setLight(+$("light-theta").value, +$("light-phi").value));
+    $("light-phi").addEventListener("input", () => this.setLight(+$("light-theta").value, +$("light-phi").value));
+    $("exposure").addEventListener("input", () => this._exposure());
+    $("resolution").addEventListener("change", () => this.sphere.setSize(+$("resolution").value));
+    $("variant").addEventListener("change", () => this.sphere.setVariant($("variant").value));
+    for (const r of document.querySelectorAll('input[name="lighting"]')) {
+      r.addEventListener("change", () => this.sphere.setLighting(/** @type {any} */ (document.querySelector('input[name="lighting"]:checked')).value));
+    }
+    $("lobe-theta").addEventListener("input", () => this._plots());
+    $("lobe-log").addEventListener("change", () => this._plots());
+    $("save-form").addEventListener("submit", (/** @type {Event} */ ev) => { ev.preventDefault(); this._save(); });
+    $("copy-glsl").addEventListener("click", () => this._copyGlsl());
+    this._exposure();
+  }
+
+  /** @param {number} theta @param {number} phi */
+  setLight(theta, phi) {
+    $("light-theta").value = String(theta);
+    $("light-phi").value = String(phi);
+    $("light-theta-out").textContent = `${theta.toFixed(0)}°`;
+    $("light-phi-out").textContent = `${phi.toFixed(0)}°`;
+    this.sphere.setView({ lightTheta: theta, lightPhi: phi });
+  }
+
+  _exposure() {
+    const e = stopsToExposure(+$("exposure").value);
+    $("exposure-out").textContent = `×${e.toPrecision(3)}`;
+    this.sphere.setView({ exposure: e });
+  }
+
+  /** Open a catalog material. @param {string} name */
+  async open(name) {
+    const section = $("material-view");
+    $("material-title").textContent = name;
+    try {
+      const nb = await busy(section, api.weights(name));
+      this.show(nb, name);
+    } catch (e) {
+      note($("material-note"), `cannot open ${name}: ${message(e)}`, "error");
+      showError(e, `opening ${name}`);
+    }
+  }
+
+  /** Show given weights (a catalog material or an interpolated one). @param {Nbrdf} nb @param {string} name */
+  show(nb, name) {
+    this.nb = nb;
+    this.name = name;
+    $("material-title").textContent = name;
+    note($("material-note"), "");
+    this.sphere.setMaterial(nb, name);
+    this._plots();
+    this._downloads();
+    $("save-name").value = `${name.replace(/[^A-Za-z0-9_.-]/g, "-").slice(0, 100)}-copy`;
+    $("glsl-snippet").value = "";
+    this.opts.onChange();
+  }
+
+  _plots() {
+    if (!this.nb) return;
+    const t = +$("lobe-theta").value;
+    $("lobe-theta-out").textContent = `${t}°`;
+    drawLobe($("lobe"), this.nb, t, $("lobe-log").checked);
+    drawSlice($("slice"), this.nb);
+  }
+
+  _downloads() {
+    const list = $("downloads");
+    list.replaceChildren();
+    /** @type {Array<[string, string]>} */
+    const links = [
+      [".nbrdf.json", api.weightsUrl(this.name, "json")],
+      [".npy (Mitsuba, zip)", api.weightsUrl(this.name, "npy")],
+      [".h5 (Keras)", api.weightsUrl(this.name, "h5")],
+      [".nbrdf.bin", api.weightsUrl(this.name, "bin")],
+      ["GGX sampling parameters", api.importanceUrl(this.name, "ggx") + "&download=true"],
+      ["Phong sampling parameters", api.importanceUrl(this.name, "phong") + "&download=true"],
+    ];
+    const catalog = !this.name.includes("~");
+    for (const [label, href] of links) {
+      const li = document.createElement("li");
+      const a = document.createElement("a");
+      a.textContent = label;
+      if (catalog && (this.opts.features.importance || !label.includes("sampling"))) { a.href = href; a.download = ""; } else { a.setAttribute("aria-disabled", "true"); a.title = catalog ? "the server has no importance-sampling fits" : "save it to the library first"; }
+      li.append(a);
+      list.append(li);
+    }
+  }
+
+  async _save() {
+    if (!this.nb) return;
+    const name = $("save-name").value.trim();
+    const out = $("save-note");
+    try {
+      await busy($("save-form"), api.save(name, { weights: toDocument({ ...this.nb, name }) }));
+      note(out, `saved as ${name}: it is in the map and at /?material=${name}`, "ok");
+      this.opts.onChange();
+      document.dispatchEvent(new CustomEvent("library-changed"));
+    } catch (e) {
+      note(out, `not saved: ${message(e)}`, "error");
+    }
+  }
+
+  /** The shared forward pass with this material's weights baked in, ready to paste. */
+  glslSnippet() {
+    if (!this.nb) return "";
+    const [nb1, nb2] = blockCounts(this.nb);
+    const body = bakeWeights(this.mlp, packUbo(this.nb), { NBRDF_NB1: nb1, NBRDF_NB2: nb2 });
+    return `// NBRDF "${this.name}" (nbrdf-explorer): vec3 nbrdf_fr(vec3 wi, vec3 wo, bool anisotropic)\n`
+      + `// local frame n = +z, wi towards the light, wo towards the viewer; f_r linear RGB without the cosine.\n`
+      + `// WebGL2 prelude below; for desktop GL replace the first 3 lines by "#version 330".\n`
+      + header(nb1, nb2) + body;
+  }
+
+  async _copyGlsl() {
+    const text = this.glslSnippet();
+    const area = $("glsl-snippet");
+    area.value = text;
+    area.hidden = false;
+    try {
+      await navigator.clipboard.writeText(text);
+      note($("glsl-note"), `copied ${text.length} characters`, "ok");
+    } catch {
+      area.select();
+      note($("glsl-note"), "select the text below and copy it (the clipboard is not available here)", "info");
+    }
+  }
+}

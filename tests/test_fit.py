@@ -1,0 +1,128 @@
+"""Fitting: samplers, loss, small real fits recovering analytic BRDFs, determinism, reports."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from training.analytic import GGX, Lambert
+from training.fit import FitConfig, eq1_loss, fit_brdf, fit_to_file, report_path
+from training.fit.dataset import build_training_set
+from training.fit.sampling import sample_directions
+
+SMALL = dict(
+    samples=30_000,
+    holdout=5_000,
+    max_epochs=12,
+    batch_size=1024,
+    lr=5e-3,
+    patience=None,
+    progress=False,
+)
+
+
+def test_samplers_valid_and_distributed():
+    wi, wo = sample_directions(20_000, "rusinkiewicz", seed=3)
+    assert wi.shape == wo.shape == (20_000, 3)
+    assert (wi[:, 2] > 0).all() and (wo[:, 2] > 0).all()
+    np.testing.assert_allclose(np.linalg.norm(wi, axis=1), 1, atol=1e-9)
+    h = (wi + wo) / np.linalg.norm(wi + wo, axis=1, keepdims=True)
+    theta_h = np.arccos(np.clip(h[:, 2], -1, 1))
+    # Rusinkiewicz sampling crowds pairs near the specular direction, hemisphere does not
+    hi, ho = sample_directions(20_000, "hemisphere", seed=3)
+    hh = (hi + ho) / np.linalg.norm(hi + ho, axis=1, keepdims=True)
+    assert (theta_h < 0.2).mean() > 3 * (np.arccos(hh[:, 2]) < 0.2).mean()
+    # isotropic samples keep h in the x-z plane, anisotropic ones spread phi_h
+    assert np.abs(h[:, 1]).max() < 1e-9
+    ai, ao = sample_directions(5_000, "rusinkiewicz", seed=3, anisotropic=True)
+    ah = ai + ao
+    assert np.abs(ah[:, 1]).mean() > 0.1
+    a2, _ = sample_directions(20_000, "rusinkiewicz", seed=3)
+    np.testing.assert_array_equal(wi, a2)
+    with pytest.raises(ValueError, match="unknown sampling"):
+        sample_directions(10, "stratified")
+
+
+def test_eq1_loss_matches_formula():
+    f_true = torch.tensor([[[0.5, 2.0, 10.0]]])
+    f_pred = torch.tensor([[[0.4, 2.0, 12.0]]])
+    cos = torch.tensor([[[0.5]]])
+    target = torch.log1p(f_true * cos)
+    got = eq1_loss(f_pred, cos, target)
+    want = np.log1p(np.array([0.5, 2, 10]) * 0.5) - np.log1p(np.array([0.4, 2, 12]) * 0.5)
+    np.testing.assert_allclose(got.numpy().ravel(), np.abs(want), rtol=1e-6)
+
+
+def test_fit_recovers_lambert_within_2_percent():
+    brdf = Lambert(albedo=(0.7, 0.4, 0.2))
+    result = fit_brdf(brdf, FitConfig(**SMALL))
+    hist = [h["heldout"][0] for h in result.history]
+    assert hist[-1] < 0.5 * hist[0], "loss must fall"
+    wi, wo = sample_directions(5_000, "hemisphere", seed=99)
+    model = result.model().to_weights()
+    rel = np.abs(model.fr(wi, wo) / brdf.fr(wi, wo) - 1)
+    # stated tolerance: median relative error < 2 %, 95th percentile < 6 %
+    assert np.median(rel) < 0.02 and np.quantile(rel, 0.95) < 0.06, (np.median(rel), rel.max())
+
+
+def test_fit_recovers_ggx_in_brdf_and_image_space():
+    from training.evaluate import ProtocolConfig, evaluate
+
+    brdf = GGX(alpha=0.3, kd=(0.3, 0.2, 0.1), ks=0.6)
+    result = fit_brdf(brdf, FitConfig(**{**SMALL, "max_epochs": 15}))
+    model = result.model().to_weights()
+    scores = evaluate(model, brdf, ProtocolConfig(size=48, env_samples=32, brdf_samples=20_000))
+    # stated tolerance for this small fit: log-L1 < 0.02 and mean SSIM > 0.98
+    assert scores["summary"]["log_l1"] < 0.02, scores["summary"]
+    assert scores["summary"]["ssim"] > 0.98, scores["summary"]
+
+
+def test_fit_is_deterministic_and_reports(tmp_path):
+    cfg = dict(SMALL, samples=4_000, holdout=1_000, max_epochs=2)
+    a, b = tmp_path / "a.nbrdf.json", tmp_path / "b.nbrdf.json"
+    rep = fit_to_file("lambert:albedo=0.5", a, FitConfig(**cfg))
+    fit_to_file("lambert:albedo=0.5", b, FitConfig(**cfg))
+    assert a.read_bytes() == b.read_bytes()
+    c = tmp_path / "c.nbrdf.json"
+    fit_to_file("lambert:albedo=0.5", c, FitConfig(**{**cfg, "seed": 1}))
+    assert c.read_bytes() != a.read_bytes()
+    saved = json.loads(report_path(a).read_text())
+    assert report_path(a).name == "a.fit.json"
+    for key in ("epochs", "seconds", "train_loss", "heldout_loss", "options", "source_sha256"):
+        assert key in saved
+    assert saved["epochs"] == 2 and len(saved["history"]) == 2
+    assert saved["options"]["samples"] == 4_000
+    assert rep["heldout_loss"] == saved["heldout_loss"]
+    assert math.isfinite(saved["train_loss"])
+
+
+def test_training_set_rejects_bad_sources():
+    class NaNBRDF:
+        name, anisotropic = "nan", False
+
+        def fr(self, wi, wo):
+            out = np.full((len(wi), 3), 0.2)
+            out[::7] = np.nan
+            return out
+
+    class Zero:
+        name, anisotropic = "zero", False
+
+        def fr(self, wi, wo):
+            return np.zeros((len(wi), 3))
+
+    with pytest.raises(ValueError, match="NaN"):
+        build_training_set(NaNBRDF(), 1_000)
+    with pytest.raises(ValueError, match="zero at every"):
+        build_training_set(Zero(), 1_000)
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="sampling"):
+        FitConfig(sampling="grid").validate()
+    with pytest.raises(ValueError, match="lr"):
+        FitConfig(lr=-1).validate()

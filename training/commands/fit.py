@@ -1,0 +1,189 @@
+"""Fitting and scoring commands: ``fit``, ``fit-batch``, ``eval``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _hidden(text: str) -> tuple[int, ...]:
+    try:
+        widths = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--hidden wants widths like 21,21, got {text!r}"
+        ) from None
+    if not widths or any(w < 1 or w > 512 for w in widths) or len(widths) > 4:
+        raise argparse.ArgumentTypeError("--hidden: 1 to 4 widths, each in 1..512")
+    return widths
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1 or v != float(text):
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def _add_fit_options(p: argparse.ArgumentParser) -> None:
+    from training.fit.config import FitConfig
+
+    d = FitConfig()
+    p.add_argument(
+        "--sampling",
+        choices=["rusinkiewicz", "hemisphere"],
+        default=d.sampling,
+        help="training directions: uniform Rusinkiewicz angles (the paper's adaptive "
+        "sampling, default) or uniform on both hemispheres",
+    )
+    p.add_argument(
+        "--samples",
+        type=_positive_int,
+        default=None,
+        help=f"training pairs (default {d.samples}; 5x that with --anisotropic)",
+    )
+    p.add_argument("--hidden", type=_hidden, default=d.hidden, help="hidden widths (default 21,21)")
+    p.add_argument("--anisotropic", action="store_true", help="fit phi_h too (hd6-aniso input)")
+    p.add_argument("--max-epochs", type=_positive_int, default=d.max_epochs)
+    p.add_argument("--batch-size", type=_positive_int, default=d.batch_size)
+    p.add_argument("--lr", type=float, default=d.lr)
+    p.add_argument("--schedule", choices=["constant", "onecycle", "cosine"], default=d.schedule)
+    p.add_argument(
+        "--patience",
+        type=_positive_int,
+        default=d.patience,
+        help="early stopping: epochs without held-out improvement",
+    )
+    p.add_argument(
+        "--recipe",
+        choices=["recommended", "paper"],
+        default="recommended",
+        help="'paper': batch 512, lr 5e-4, constant, 100 epochs, no early stopping "
+        "(overrides --batch-size/--lr/--schedule/--max-epochs/--patience)",
+    )
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--device", default=d.device, help="torch device (cpu, cuda)")
+    p.add_argument("--threads", type=_positive_int, default=d.threads)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--data-dir", type=Path, default=None, help="for library material names")
+
+
+def config_from_args(args):
+    from training.fit.config import PAPER_RECIPE, FitConfig
+
+    samples = args.samples or (FitConfig().samples * (5 if args.anisotropic else 1))
+    kw = dict(
+        sampling=args.sampling,
+        samples=samples,
+        holdout=min(50_000, max(2_000, samples // 4)),
+        hidden=tuple(args.hidden),
+        anisotropic=args.anisotropic,
+        max_epochs=args.max_epochs,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        schedule=args.schedule,
+        patience=args.patience,
+        seed=args.seed,
+        device=args.device,
+        threads=args.threads,
+        progress=not args.quiet,
+    )
+    if args.recipe == "paper":
+        kw.update(PAPER_RECIPE)
+    if args.device != "cpu":
+        import torch
+
+        try:
+            torch.empty(1, device=args.device)
+        except Exception as e:
+            raise ValueError(f"--device {args.device!r} is not usable here ({e})") from None
+    return FitConfig(**kw).validate()
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    fit = sub.add_parser(
+        "fit", help="fit an NBRDF to a measured, tabulated, neural or analytic BRDF"
+    )
+    fit.add_argument(
+        "source",
+        help="MERL .binary, RGL .bsdf, NBRDF .h5/.nbrdf.json/.nbrdf.bin, "
+        "analytic spec (ggx:alpha=0.1,kd=0.2,ks=0.8) or library material name",
+    )
+    fit.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        help=".nbrdf.json, .nbrdf.bin or .h5; the report goes beside it as <name>.fit.json",
+    )
+    _add_fit_options(fit)
+    fit.set_defaults(func=cmd_fit)
+
+    batch = sub.add_parser("fit-batch", help="fit several materials at once (stacked networks)")
+    batch.add_argument("sources", nargs="+")
+    batch.add_argument("-o", "--output", required=True, type=Path, help="folder for the results")
+    batch.add_argument("--format", choices=["nbrdf.json", "nbrdf.bin", "h5"], default="nbrdf.json")
+    _add_fit_options(batch)
+    batch.set_defaults(func=cmd_fit_batch)
+
+    ev = sub.add_parser("eval", help="score a model against a reference with the paper's metrics")
+    ev.add_argument("model", help="the model: weights file, library name, any SOURCE")
+    ev.add_argument("--reference", required=True, help="the ground truth SOURCE")
+    ev.add_argument("--json", action="store_true", help="print the full result as JSON")
+    ev.add_argument("--size", type=_positive_int, default=None, help="render size (default 128)")
+    ev.add_argument(
+        "--plots",
+        type=Path,
+        default=None,
+        help="write polar lobe plots and renders (PNG) into this folder",
+    )
+    ev.add_argument("--data-dir", type=Path, default=None)
+    ev.set_defaults(func=cmd_eval)
+
+
+def cmd_fit(args) -> int:
+    from training.fit import fit_to_file, report_path
+
+    cfg = config_from_args(args)
+    report = fit_to_file(args.source, args.output, cfg, args.data_dir)
+    print(
+        f"wrote {args.output} and {report_path(args.output)}: {report['epochs']} epochs "
+        f"({report['stopped']}), {report['seconds']:.1f} s, held-out loss "
+        f"{report['heldout_loss']:.5f}"
+    )
+    return 0
+
+
+def cmd_fit_batch(args) -> int:
+    from training.fit.batch import fit_batch_to_dir
+
+    cfg = config_from_args(args)
+    reports = fit_batch_to_dir(args.sources, args.output, cfg, args.format, args.data_dir)
+    for r in reports:
+        print(f"{r['output']}: held-out loss {r['heldout_loss']:.5f}")
+    print(f"{len(reports)} materials in {reports[0]['seconds']:.1f} s")
+    return 0
+
+
+def cmd_eval(args) -> int:
+    from training.evaluate import ProtocolConfig, evaluate_sources
+
+    proto = ProtocolConfig() if args.size is None else ProtocolConfig(size=args.size)
+    result = evaluate_sources(args.model, args.reference, proto, args.data_dir, args.plots)
+    if args.json:
+        json.dump(result, sys.stdout, indent=1)
+        print()
+        return 0
+    s = result["summary"]
+    print(f"model {args.model} vs reference {args.reference}")
+    for view, m in result["images"].items():
+        print(f"  {view:14s} MAE {m['mae']:.5f}  RMSE {m['rmse']:.5f}  SSIM {m['ssim']:.5f}")
+    print(f"  {'mean':14s} MAE {s['mae']:.5f}  RMSE {s['rmse']:.5f}  SSIM {s['ssim']:.5f}")
+    print(f"  BRDF-space log-L1 (Eq. 1, fresh samples): {s['log_l1']:.5f}")
+    if args.plots:
+        print(f"  plots in {args.plots}")
+    return 0

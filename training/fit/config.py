@@ -1,0 +1,90 @@
+"""``FitConfig``: every knob of an NBRDF fit, with the recommended recipe as defaults, and
+``PAPER_RECIPE``, the recipe of Sztrajman et al. 2021 (Adam, lr 5e-4, batch 512, 100 epochs)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+SCHEDULES = ("constant", "onecycle", "cosine")
+INITS = ("torch", "glorot")
+
+
+@dataclass
+class FitConfig:
+    sampling: str = "rusinkiewicz"
+    """'rusinkiewicz' (uniform Rusinkiewicz angles, the paper's adaptive sampling) or
+    'hemisphere' (wi, wo uniform in solid angle)"""
+    samples: int = 800_000
+    """training direction pairs (the paper: 8e5; anisotropic fits: use 5x)"""
+    holdout: int = 50_000
+    """fresh held-out pairs (another seed) for early stopping and the report"""
+    hidden: tuple[int, ...] = (21, 21)
+    """hidden layer widths; (21, 21) is the paper's 675-weight network"""
+    anisotropic: bool = False
+    """keep phi_h in the network input and sample it ("hd6-aniso")"""
+    max_epochs: int = 40
+    """upper bound on passes over the training set"""
+    batch_size: int = 4096
+    """pairs per optimiser step"""
+    lr: float = 5e-3
+    """Adam learning rate (the peak rate for 'onecycle')"""
+    schedule: str = "onecycle"
+    """learning-rate schedule over max_epochs: 'constant', 'onecycle' or 'cosine'"""
+    patience: int | None = 6
+    """stop after this many epochs without a held-out improvement of min_delta (None: never)"""
+    min_delta: float = 1e-3
+    """relative held-out improvement that counts for patience"""
+    target_loss: float | None = None
+    """stop as soon as the held-out loss is at or below this (for time-to-accuracy runs)"""
+    time_limit: float | None = None
+    """stop after this many seconds of training (None: no limit)"""
+    init: str = "torch"
+    """weight init: 'torch' (Kaiming-uniform, nn.Linear default) or 'glorot' (Keras default,
+    zero biases)"""
+    seed: int = 0
+    """seeds the samples, the held-out set, the init and the batch order"""
+    device: str = "cpu"
+    """torch device for training ('cpu', 'cuda', ...)"""
+    threads: int = 2
+    """torch CPU threads (the project's machines have 2 cores)"""
+    progress: bool = True
+    """show a tqdm progress bar with the loss"""
+    extra: dict = field(default_factory=dict)
+    """free-form notes copied into the report"""
+
+    def validate(self) -> FitConfig:
+        from training.fit.sampling import SAMPLINGS
+
+        def need(ok: bool, msg: str) -> None:
+            if not ok:
+                raise ValueError(msg)
+
+        need(self.sampling in SAMPLINGS, f"sampling must be one of {SAMPLINGS}")
+        need(16 <= self.samples <= 50_000_000, "samples must be in [16, 5e7]")
+        need(16 <= self.holdout <= 5_000_000, "holdout must be in [16, 5e6]")
+        need(
+            1 <= len(self.hidden) <= 4 and all(1 <= h <= 512 for h in self.hidden),
+            "hidden: 1 to 4 layers of width 1..512",
+        )
+        need(1 <= self.max_epochs <= 10_000, "max_epochs must be in [1, 10000]")
+        need(1 <= self.batch_size <= 10_000_000, "batch_size must be in [1, 1e7]")
+        need(0 < self.lr < 10, "lr must be in (0, 10)")
+        need(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}")
+        need(self.init in INITS, f"init must be one of {INITS}")
+        need(self.patience is None or self.patience >= 1, "patience must be >= 1 or None")
+        need(1 <= self.threads <= 64, "threads must be in [1, 64]")
+        return self
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+PAPER_RECIPE = dict(
+    batch_size=512, lr=5e-4, schedule="constant", max_epochs=100, patience=None, init="glorot"
+)
+"""Sztrajman et al. 2021: Adam, lr 5e-4, batch 512, 100 epochs, Keras init, no early stop."""
+
+
+def paper_config(**overrides) -> FitConfig:
+    return FitConfig(**{**PAPER_RECIPE, **overrides})

@@ -1,0 +1,108 @@
+"""From a SOURCE to a fitted weights file and its JSON report."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+from training.fit.config import FitConfig
+from training.fit.dataset import build_training_set
+from training.fit.train import FitResult, fit_sets
+
+REPORT_SUFFIX = ".fit.json"
+
+
+def report_path(out: str | os.PathLike) -> Path:
+    """``x.nbrdf.json`` / ``x.nbrdf.bin`` / ``x.h5`` -> ``x.fit.json`` beside it."""
+    out = Path(out)
+    name = out.name
+    for suffix in (".nbrdf.json", ".nbrdf.bin", ".json", ".bin", ".h5"):
+        if name.lower().endswith(suffix):
+            name = name[: -len(suffix)]
+            break
+    return out.with_name(name + REPORT_SUFFIX)
+
+
+def sets_for(brdf: Any, cfg: FitConfig, what: str = "source"):
+    """(training set, held-out set) for one BRDF; seeds ``cfg.seed`` and ``cfg.seed + 1``."""
+    train = build_training_set(
+        brdf, cfg.samples, cfg.sampling, cfg.seed, cfg.anisotropic, what=what
+    )
+    # the held-out set always uses Rusinkiewicz sampling so recipes compare on one yardstick
+    held = build_training_set(
+        brdf, cfg.holdout, "rusinkiewicz", cfg.seed + 1_000_003, cfg.anisotropic, what=what
+    )
+    return train, held
+
+
+def fit_brdf(brdf: Any, cfg: FitConfig | None = None, desc: str = "fit") -> FitResult:
+    """Fit one NBRDF to ``brdf`` (anything with ``fr(wi, wo) -> (N, 3)``)."""
+    cfg = (cfg or FitConfig()).validate()
+    if getattr(brdf, "anisotropic", False) and not cfg.anisotropic:
+        import warnings
+
+        warnings.warn("anisotropic source fitted with an isotropic network", stacklevel=2)
+    train, held = sets_for(brdf, cfg, getattr(brdf, "name", "source"))
+    return fit_sets([train], [held], cfg, desc=desc)
+
+
+def make_report(result: FitResult, cfg: FitConfig, source, index: int = 0, **more) -> dict:
+    return {
+        "source": source.spec,
+        "source_kind": source.kind,
+        "source_sha256": source.sha256,
+        "name": source.name,
+        "epochs": result.epochs,
+        "best_epoch": result.best_epoch[index],
+        "stopped": result.stopped,
+        "seconds": round(result.seconds, 3),
+        "train_loss": result.train_loss[index],
+        "heldout_loss": result.heldout_loss[index],
+        "loss": "mean |log(1 + f_true cos_i) - log(1 + f_pred cos_i)| (paper Eq. 1)",
+        "options": cfg.to_dict(),
+        "hidden": list(result.hidden),
+        "n_weights": int(result.flat.shape[1]),
+        "history": [
+            {**h, "train": h["train"][index], "heldout": h["heldout"][index]}
+            for h in result.history
+        ],
+        "machine": {"python": platform.python_version(), "cpu": platform.processor() or ""},
+        **more,
+    }
+
+
+def save_fit(
+    result: FitResult, cfg: FitConfig, source, out: str | os.PathLike, index: int = 0, **more
+) -> dict:
+    """Write weights ``out`` (format by suffix) and the report beside it; returns the report."""
+    from training.formats import save_weights
+    from training.formats.errors import atomic_write_text
+    from training.weights import NetworkWeights
+
+    model = result.model(index)
+    weights: NetworkWeights = model.to_weights(name=source.name, source=f"nbrdf fit {source.spec}")
+    report = make_report(result, cfg, source, index, **more)
+    save_weights(weights, out)
+    atomic_write_text(report_path(out), json.dumps(report, indent=1) + "\n")
+    return report
+
+
+def fit_to_file(
+    source_spec: str, out: str | os.PathLike, cfg: FitConfig | None = None, data_dir=None
+) -> dict:
+    """Open SOURCE, fit, write ``out`` and its report; nothing is written if anything fails."""
+    from training.fit.sources import open_source
+    from training.formats import weight_format
+
+    cfg = (cfg or FitConfig()).validate()
+    weight_format(out)  # fail on a bad output suffix before any work
+    t0 = time.perf_counter()
+    source = open_source(source_spec, data_dir)
+    train, held = sets_for(source.brdf, cfg, source.spec)
+    t_data = time.perf_counter() - t0
+    result = fit_sets([train], [held], cfg, desc=source.name)
+    return save_fit(result, cfg, source, out, data_seconds=round(t_data, 3))

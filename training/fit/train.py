@@ -1,0 +1,206 @@
+"""The fitting loop: K NBRDFs (K = 1 for ``nbrdf fit``) trained at once with Adam on the
+paper's Eq. 1, mean over pairs and channels of
+
+    | log(1 + f_true cos theta_i) - log(1 + f_pred cos theta_i) |,
+
+with early stopping on a held-out set. The K networks are one stacked (K, P) parameter
+(``training.model``); the loss is the sum of the K per-material means, and Adam is
+element-wise, so each material trains exactly as it would alone.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from training.fit.config import FitConfig
+from training.fit.dataset import TrainingSet
+from training.model import NBRDF, batched_raw, expm1_relu, flatten, n_weights, unflatten
+
+
+def eq1_loss(pred_fr: Tensor, cos_i: Tensor, target: Tensor) -> Tensor:
+    """Paper Eq. 1 per pair and channel: (..., N, 3) f_r, (..., N, 1) cos, (..., N, 3) target
+    log(1 + f cos) -> (..., N, 3) absolute log differences."""
+    return (torch.log1p(pred_fr * cos_i) - target).abs()
+
+
+def init_flat(k: int, hidden: Sequence[int], init: str, seed: int) -> Tensor:
+    """(K, P) initial weights, deterministic for ``seed``."""
+    gen = torch.Generator().manual_seed(int(seed))
+    rows = []
+    for _ in range(k):
+        net = NBRDF(hidden)
+        layers = []
+        for layer in net.layers:
+            fan_out, fan_in = layer.weight.shape
+            if init == "glorot":
+                a = math.sqrt(6.0 / (fan_in + fan_out))
+                w = (torch.rand(fan_out, fan_in, generator=gen) * 2 - 1) * a
+                b = torch.zeros(fan_out)
+            else:  # nn.Linear default: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for W and b
+                a = 1.0 / math.sqrt(fan_in)
+                w = (torch.rand(fan_out, fan_in, generator=gen) * 2 - 1) * a
+                b = (torch.rand(fan_out, generator=gen) * 2 - 1) * a
+            layers.append((w[None], b[None]))
+        rows.append(flatten(layers))
+    return torch.cat(rows, 0)
+
+
+@dataclass
+class FitResult:
+    flat: Tensor
+    """(K, P) best weights (lowest held-out loss), float32 on the CPU"""
+    hidden: tuple[int, ...]
+    anisotropic: bool
+    epochs: int
+    """epochs run"""
+    best_epoch: list[int]
+    """per material, the epoch (1-based) whose weights were kept"""
+    train_loss: list[float]
+    """per material, the training loss of the kept epoch (running mean over its batches)"""
+    heldout_loss: list[float]
+    """per material, the held-out loss of the kept weights"""
+    seconds: float
+    """wall time of the loop (excludes building the training sets)"""
+    stopped: str
+    """'max_epochs' | 'early_stopping' | 'target_loss' | 'time_limit'"""
+    history: list[dict] = field(default_factory=list)
+    """per epoch: epoch, seconds, train (K), heldout (K), lr"""
+
+    def model(self, index: int = 0) -> NBRDF:
+        net = NBRDF(self.hidden, self.anisotropic)
+        with torch.no_grad():
+            for layer, (w, b) in zip(net.layers, unflatten(self.flat[index], self.hidden)):
+                layer.weight.copy_(w)
+                layer.bias.copy_(b)
+        return net
+
+
+def _stack(sets: Sequence[TrainingSet], device: str) -> tuple[Tensor, Tensor, Tensor]:
+    n = min(len(s) for s in sets)
+    x = torch.stack([s.x[:n] for s in sets]).to(device)
+    c = torch.stack([s.cos_i[:n] for s in sets]).to(device)
+    t = torch.stack([s.target[:n] for s in sets]).to(device)
+    return x, c, t
+
+
+def _heldout(flat: Tensor, hidden, hx: Tensor, hc: Tensor, ht: Tensor) -> Tensor:
+    with torch.no_grad():
+        out = []
+        for s in range(0, hx.shape[1], 65536):
+            raw = batched_raw(unflatten(flat, hidden), hx[:, s : s + 65536])
+            out.append(eq1_loss(expm1_relu(raw), hc[:, s : s + 65536], ht[:, s : s + 65536]))
+        return torch.cat(out, 1).mean((1, 2))
+
+
+def _scheduler(opt, cfg: FitConfig, steps_per_epoch: int):
+    total = cfg.max_epochs * steps_per_epoch
+    if cfg.schedule == "onecycle":
+        return torch.optim.lr_scheduler.OneCycleLR(
+            opt, max_lr=cfg.lr, total_steps=total, pct_start=0.15, div_factor=10.0
+        )
+    if cfg.schedule == "cosine":
+        return torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=total, eta_min=cfg.lr / 100)
+    return None
+
+
+def fit_sets(
+    train: Sequence[TrainingSet],
+    heldout: Sequence[TrainingSet],
+    cfg: FitConfig,
+    init: Tensor | None = None,
+    desc: str = "fit",
+) -> FitResult:
+    """Train K = len(train) networks; ``init`` (K, P) overrides the configured init."""
+    from tqdm.auto import tqdm
+
+    cfg.validate()
+    torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    k, hidden, dev = len(train), tuple(cfg.hidden), cfg.device
+    x, c, t = _stack(train, dev)
+    hx, hc, ht = _stack(heldout, dev)
+    n = x.shape[1]
+    p0 = init if init is not None else init_flat(k, hidden, cfg.init, cfg.seed)
+    if p0.shape != (k, n_weights(hidden)):
+        raise ValueError(
+            f"init weights have shape {tuple(p0.shape)}, expected {(k, n_weights(hidden))}"
+        )
+    flat = torch.nn.Parameter(p0.detach().clone().float().to(dev))
+    opt = torch.optim.Adam([flat], lr=cfg.lr)
+    bs = min(cfg.batch_size, n)
+    steps = math.ceil(n / bs)
+    sched = _scheduler(opt, cfg, steps)
+    gen = torch.Generator().manual_seed(cfg.seed + 7)
+    best = _heldout(flat.detach(), hidden, hx, hc, ht)
+    best_flat, best_epoch = flat.detach().clone(), [0] * k
+    best_train = [float("nan")] * k
+    stall, history, stopped = np.zeros(k, dtype=int), [], "max_epochs"
+    t0 = time.perf_counter()
+    bar = tqdm(range(1, cfg.max_epochs + 1), desc=desc, disable=not cfg.progress, unit="epoch")
+    epoch = 0
+    for epoch in bar:
+        perm = torch.randperm(n, generator=gen).to(dev)
+        run = torch.zeros(k, device=dev)
+        for s in range(0, n, bs):
+            idx = perm[s : s + bs]
+            raw = batched_raw(unflatten(flat, hidden), x[:, idx])
+            per = eq1_loss(expm1_relu(raw), c[:, idx], t[:, idx]).mean((1, 2))  # (K,)
+            opt.zero_grad(set_to_none=True)
+            per.sum().backward()
+            opt.step()
+            if sched is not None:
+                sched.step()
+            run += per.detach() * len(idx)
+        train_loss = (run / n).cpu()
+        held = _heldout(flat.detach(), hidden, hx, hc, ht).cpu()
+        better = held < best.cpu() * (1 - cfg.min_delta)
+        improved = held < best.cpu()
+        with torch.no_grad():
+            best_flat[improved.to(dev)] = flat.detach()[improved.to(dev)]
+        for j in range(k):
+            if improved[j]:
+                best_epoch[j], best_train[j] = epoch, float(train_loss[j])
+        best = torch.minimum(best.cpu(), held)
+        stall = np.where(better.numpy(), 0, stall + 1)
+        elapsed = time.perf_counter() - t0
+        history.append(
+            {
+                "epoch": epoch,
+                "seconds": round(elapsed, 3),
+                "train": [float(v) for v in train_loss],
+                "heldout": [float(v) for v in held],
+                "lr": float(opt.param_groups[0]["lr"]),
+            }
+        )
+        bar.set_postfix(
+            train=f"{float(train_loss.mean()):.5f}", heldout=f"{float(held.mean()):.5f}"
+        )
+        if cfg.target_loss is not None and bool((best <= cfg.target_loss).all()):
+            stopped = "target_loss"
+            break
+        if cfg.patience is not None and bool((stall >= cfg.patience).all()):
+            stopped = "early_stopping"
+            break
+        if cfg.time_limit is not None and elapsed >= cfg.time_limit:
+            stopped = "time_limit"
+            break
+    bar.close()
+    return FitResult(
+        flat=best_flat.detach().cpu(),
+        hidden=hidden,
+        anisotropic=cfg.anisotropic,
+        epochs=epoch,
+        best_epoch=best_epoch,
+        train_loss=best_train,
+        heldout_loss=[float(v) for v in best],
+        seconds=time.perf_counter() - t0,
+        stopped=stopped,
+        history=history,
+    )

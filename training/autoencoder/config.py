@@ -1,0 +1,76 @@
+"""Configuration of the NBRDF autoencoder and its training run."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+
+@dataclass
+class AEConfig:
+    """Everything that defines one autoencoder training run (stored in checkpoints/reports)."""
+
+    latent_dim: int = 32
+    """size of the latent code (paper: 32)"""
+    encoder_hidden: tuple[int, ...] = (90, 90)
+    """hidden widths of the encoder 675 -> ... -> latent"""
+    decoder_hidden: tuple[int, ...] = (90, 90)
+    """hidden widths of the decoder latent -> ... -> 675 (90, 90: 72,585 parameters, about
+    107 NBRDFs; the paper's decoder is about 105 NBRDFs)"""
+    nbrdf_hidden: tuple[int, ...] = (21, 21)
+    """hidden widths of the encoded NBRDFs (675 weights for (21, 21))"""
+    loss: str = "image"
+    """'image': MSE of gamma-tonemapped sphere renders (the paper); 'weights': MSE of the
+    standardised weights (the baseline the paper reports as failing)"""
+    render_size: int = 64
+    """sphere image side in pixels for the image loss"""
+    light_theta_deg: float = 45.0
+    """directional light inclination for the image loss (paper: 45 degrees, non-frontal)"""
+    extra_light_phis_deg: tuple[float, ...] = ()
+    """additional light azimuths (same inclination) rendered in the loss; empty = paper"""
+    epochs: int = 1500
+    """passes over the augmented training set"""
+    batch_size: int = 60
+    """materials per optimisation step"""
+    lr: float = 1e-3
+    """Adam learning rate (cosine-decayed to lr * lr_final_ratio)"""
+    lr_final_ratio: float = 0.02
+    """final learning rate as a fraction of ``lr``"""
+    weight_decay: float = 1e-5
+    """AdamW weight decay"""
+    input_noise: float = 0.02
+    """std of Gaussian noise added to the standardised encoder input (denoising, regulariser)"""
+    grad_clip: float = 1.0
+    """gradient-norm clip"""
+    permutations: bool = True
+    """augment training materials with the 6 RGB-channel permutations"""
+    extra_data: bool = False
+    """also train on the RGL and Nielsen materials (reported separately)"""
+    seed: int = 0
+    """torch / numpy seed of the run"""
+    threads: int = 2
+    """torch CPU threads (the machine has 2 cores)"""
+    checkpoint_every: int = 50
+    """epochs between checkpoints"""
+    eval_every: int = 100
+    """epochs between test-set loss evaluations"""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> AEConfig:
+        known = {k: v for k, v in d.items() if k in cls.__dataclass_fields__}
+        for k in ("encoder_hidden", "decoder_hidden", "nbrdf_hidden", "extra_light_phis_deg"):
+            if k in known:
+                known[k] = tuple(known[k])
+        return cls(**known)
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad field."""
+        if self.loss not in ("image", "weights"):
+            raise ValueError(f"loss must be 'image' or 'weights', got {self.loss!r}")
+        for name in ("latent_dim", "epochs", "batch_size", "render_size", "threads"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not self.lr > 0:
+            raise ValueError(f"lr must be > 0, got {self.lr}")

@@ -1,0 +1,268 @@
+"""Autoencoder commands: ``train-ae``, ``bundle``, ``bench-ae``, ``ae-interp``, ``ae-maps``,
+``ae-stability``. Results go to ``benchmarks/results/`` (JSON + PNG)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+
+RESULTS = Path("benchmarks/results")
+DEFAULT_RUN = Path("runs/autoencoder")
+
+
+def _command_line() -> str:
+    return "nbrdf " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def _add_train_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, default=DEFAULT_RUN, help="run folder (checkpoint, report)")
+    p.add_argument("--data-dir", type=Path, default=None)
+    p.add_argument("--epochs", type=int, default=None)
+    p.add_argument("--lr", type=float, default=None)
+    p.add_argument("--batch-size", type=int, default=None)
+    p.add_argument("--loss", choices=("image", "weights"), default=None)
+    p.add_argument("--extra-data", action="store_true", help="also train on RGL + Nielsen")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--no-resume", action="store_true", help="ignore an existing checkpoint")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    t = sub.add_parser("train-ae", help="train the NBRDF autoencoder (checkpoint + resume)")
+    _add_train_args(t)
+    t.add_argument("--bundle-dir", type=Path, default=None, help="then build a bundle here")
+    t.set_defaults(func=cmd_train)
+
+    b = sub.add_parser("bundle", help="build the default bundle (trains first if needed)")
+    _add_train_args(b)
+    b.add_argument("--model", type=Path, default=None, help="default: <--out>/autoencoder.pt")
+    b.add_argument("--bundle-dir", type=Path, default=None, help="default: the shipped folder")
+    b.set_defaults(func=cmd_bundle)
+
+    e = sub.add_parser("bench-ae", help="Table 2: AE vs PCA image metrics on the test split")
+    e.add_argument("--model", type=Path, default=None, help="default: the shipped bundle's AE")
+    e.add_argument("--weights-model", type=Path, default=None, help="AE trained on weights")
+    e.add_argument("--extra-model", type=Path, default=None, help="AE trained with RGL+Nielsen")
+    e.add_argument("--no-pca", action="store_true")
+    e.add_argument("--data-dir", type=Path, default=None)
+    e.add_argument("--results", type=Path, default=RESULTS)
+    e.set_defaults(func=cmd_bench)
+
+    i = sub.add_parser("ae-interp", help="latent vs direct interpolation strips + smoothness")
+    i.add_argument("--steps", type=int, default=9)
+    i.add_argument("--data-dir", type=Path, default=None)
+    i.add_argument("--bundle-dir", type=Path, default=None)
+    i.add_argument("--results", type=Path, default=RESULTS)
+    i.set_defaults(func=cmd_interp)
+
+    m = sub.add_parser("ae-maps", help="t-SNE and PCA maps of the library latents")
+    m.add_argument("--seed", type=int, default=0)
+    m.add_argument("--bundle-dir", type=Path, default=None)
+    m.add_argument("--results", type=Path, default=RESULTS)
+    m.set_defaults(func=cmd_maps)
+
+    s = sub.add_parser("ae-stability", help="decode extrapolations / Gaussian latents, flag")
+    s.add_argument("--n", type=int, default=200, help="Gaussian latents per sigma")
+    s.add_argument("--bundle-dir", type=Path, default=None)
+    s.add_argument("--results", type=Path, default=RESULTS)
+    s.set_defaults(func=cmd_stability)
+
+
+def _config(args):
+    from training.autoencoder.config import AEConfig
+
+    cfg = AEConfig()
+    for key in ("epochs", "lr", "batch_size", "loss", "seed"):
+        val = getattr(args, key, None)
+        if val is not None:
+            setattr(cfg, key, val)
+    cfg.extra_data = bool(args.extra_data)
+    return cfg
+
+
+def _train(args) -> dict:
+    import time
+
+    from training.autoencoder.data import load_data
+    from training.autoencoder.train import Trainer
+
+    cfg = _config(args)
+    data = load_data(args.data_dir)
+    t0 = time.perf_counter()
+    report = Trainer(cfg, data, args.out, progress=not args.quiet).run(resume=not args.no_resume)
+    report["command"] = _command_line()
+    report["wall_seconds_this_call"] = round(time.perf_counter() - t0, 1)
+    (Path(args.out) / "report.json").write_text(json.dumps(report, indent=1) + "\n")
+    f = report["final"]
+    print(
+        f"trained {cfg.epochs} epochs in {report['train_seconds']:.0f} s; "
+        f"train image loss {f.get('train_image_loss', float('nan')):.4g}, "
+        f"test image loss {f.get('test_image_loss', float('nan')):.4g}; "
+        f"decoder {report['parameters']['decoder']} parameters "
+        f"({report['parameters']['decoder_in_nbrdfs']} NBRDFs); report {args.out}/report.json"
+    )
+    return report
+
+
+def _build(model: Path, bundle_dir: Path | None, args, report: dict | None) -> None:
+    from training.autoencoder.bundle_build import build_bundle
+    from training.bundle import BUNDLE_DIR
+
+    out = bundle_dir or BUNDLE_DIR
+    manifest = build_bundle(
+        model,
+        out,
+        args.data_dir,
+        seed=args.seed or 0,
+        command=_command_line(),
+        report=report,
+        figures_dir=RESULTS,
+    )
+    size = sum(p.stat().st_size for p in Path(out).iterdir() if p.is_file())
+    print(f"bundle {out}: {manifest['n_materials']} materials, {size / 1e6:.2f} MB")
+
+
+def cmd_train(args) -> int:
+    report = _train(args)
+    if args.bundle_dir:
+        _build(Path(args.out) / "autoencoder.pt", args.bundle_dir, args, report)
+    return 0
+
+
+def cmd_bundle(args) -> int:
+    model = args.model or Path(args.out) / "autoencoder.pt"
+    report = None
+    if args.model is None:
+        report = _train(args)  # resumes / returns at once when the run is complete
+    elif (Path(model).parent / "report.json").is_file():
+        report = json.loads((Path(model).parent / "report.json").read_text())
+    _build(model, args.bundle_dir, args, report)
+    return 0
+
+
+def _bundle_model(bundle_dir: Path | None) -> Path:
+    from training.bundle import BUNDLE_DIR
+
+    return Path(bundle_dir or BUNDLE_DIR) / "autoencoder.pt"
+
+
+def cmd_bench(args) -> int:
+    from training.autoencoder.data import load_data
+    from training.autoencoder.evaluate import plot_comparison, reconstruction_table
+
+    data = load_data(args.data_dir)
+    models = {"ae_image_loss": args.model or _bundle_model(None)}
+    if args.weights_model:
+        models["ae_weight_loss"] = args.weights_model
+    if args.extra_model:
+        models["ae_image_loss_extra_data"] = args.extra_model
+    results, renders, ref = reconstruction_table(data, models, with_pca=not args.no_pca)
+    train_res, _, _ = reconstruction_table(
+        data, {"ae_image_loss": models["ae_image_loss"]}, False, data.split["train"]
+    )
+    results["train_split_ae_image_loss"] = {
+        k: v for k, v in train_res["ae_image_loss"].items() if k != "per_material"
+    }
+    results["command"] = _command_line()
+    results["models"] = {k: str(v) for k, v in models.items()}
+    args.results.mkdir(parents=True, exist_ok=True)
+    (args.results / "ae_table2.json").write_text(json.dumps(results, indent=1) + "\n")
+    plot_comparison(ref, renders, results["materials"], args.results / "ae_table2.png")
+    print("| method (test split, 20 MERL) | MAE | RMSE | SSIM |\n|---|---|---|---|")
+    for k, v in results.items():
+        if isinstance(v, dict) and "ssim" in v:
+            print(
+                f"| {k} | {v['mae']['mean']:.4f} ± {v['mae']['std']:.4f} | "
+                f"{v['rmse']['mean']:.4f} ± {v['rmse']['std']:.4f} | "
+                f"{v['ssim']['mean']:.4f} ± {v['ssim']['std']:.4f} |"
+            )
+    print(f"wrote {args.results / 'ae_table2.json'} and ae_table2.png")
+    return 0
+
+
+def cmd_interp(args) -> int:
+    from training.autoencoder.data import load_data
+    from training.bundle import load_bundle
+    from training.interpolation import DEFAULT_PAIRS, interpolate_pair, plot_strips
+
+    bundle = load_bundle(args.bundle_dir)
+    data = load_data(args.data_dir)
+    results, summary = {}, {}
+    for a, b in DEFAULT_PAIRS:
+        res = interpolate_pair(bundle, data.flats[a], data.flats[b], args.steps)
+        results[(a, b)] = res
+        summary[f"{a}->{b}"] = {k: v[2] for k, v in res.items()}
+    smoother = sum(
+        s["latent"]["max_over_mean"] < s["direct"]["max_over_mean"] for s in summary.values()
+    )
+    out = {
+        "command": _command_line(),
+        "steps": args.steps,
+        "pairs": summary,
+        "latent_smoother_pairs": f"{smoother}/{len(summary)}",
+    }
+    args.results.mkdir(parents=True, exist_ok=True)
+    (args.results / "ae_interpolation.json").write_text(json.dumps(out, indent=1) + "\n")
+    plot_strips(results, args.results / "ae_interpolation.png")
+    for k, s in summary.items():
+        print(
+            f"{k}: latent max {s['latent']['max']:.4f} spread {s['latent']['spread']:.2f} | "
+            f"direct max {s['direct']['max']:.4f} spread {s['direct']['spread']:.2f}"
+        )
+    print(f"latent path smoother (max/mean) on {out['latent_smoother_pairs']} pairs")
+    return 0
+
+
+def cmd_maps(args) -> int:
+    import numpy as np
+
+    from training.bundle import load_bundle
+    from training.embedding import material_maps, plot_maps, write_maps_json
+
+    bundle = load_bundle(args.bundle_dir)
+    names = bundle.names()
+    splits = [m.split for m in bundle.materials]
+    maps = material_maps(np.stack([m.latent for m in bundle.materials]), args.seed)
+    colours = np.array([m.albedo_rgb for m in bundle.materials])
+    args.results.mkdir(parents=True, exist_ok=True)
+    write_maps_json(maps, names, splits, args.results / "ae_maps.json", args.seed)
+    plot_maps(maps, names, splits, colours / max(colours.max(), 1e-6), args.results / "ae_maps.png")
+    print(f"wrote {args.results / 'ae_maps.json'} and ae_maps.png ({len(names)} materials)")
+    return 0
+
+
+def cmd_stability(args) -> int:
+    import numpy as np
+
+    from training.autoencoder.stability import extrapolation_probe, gaussian_probe, plot_stability
+    from training.bundle import load_bundle
+    from training.interpolation import DEFAULT_PAIRS
+
+    bundle = load_bundle(args.bundle_dir)
+    report = {
+        "command": _command_line(),
+        "ood_mahalanobis": bundle.ood_threshold,
+        "extrapolation": extrapolation_probe(
+            bundle, list(DEFAULT_PAIRS), np.linspace(-0.5, 1.5, 21)
+        ),
+        "gaussian": gaussian_probe(bundle, n=args.n),
+    }
+    args.results.mkdir(parents=True, exist_ok=True)
+    (args.results / "ae_stability.json").write_text(json.dumps(report, indent=1) + "\n")
+    plot_stability(report, args.results / "ae_stability.png")
+    for s, rec in report["gaussian"].items():
+        b, a = rec["before_clamp"], rec["after_clamp"]
+        print(
+            f"{s} sigma: non-physical {b['non_physical']:.2f} (NaN {b['nan']:.2f}, albedo>1 "
+            f"{b['albedo_over_1']:.2f}), OOD {b['out_of_distribution']:.2f}; after clamp "
+            f"{a['non_physical']:.2f}"
+        )
+    ex = report["extrapolation"]["per_t"]
+    print(
+        "extrapolation non-physical fraction by t: "
+        + ", ".join(f"{r['t']:.1f}:{r['non_physical']:.2f}" for r in ex)
+    )
+    return 0

@@ -16,6 +16,7 @@ from importlib.metadata import entry_points
 
 COMMAND_MODULES = [
     "training.commands.core",
+    "training.commands.autoencoder",
     "training.commands.fit",
 ]
 

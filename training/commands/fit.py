@@ -49,22 +49,44 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--hidden", type=_hidden, default=d.hidden, help="hidden widths (default 21,21)")
     p.add_argument("--anisotropic", action="store_true", help="fit phi_h too (hd6-aniso input)")
-    p.add_argument("--max-epochs", type=_positive_int, default=d.max_epochs)
-    p.add_argument("--batch-size", type=_positive_int, default=d.batch_size)
-    p.add_argument("--lr", type=float, default=d.lr)
-    p.add_argument("--schedule", choices=["constant", "onecycle", "cosine"], default=d.schedule)
+    p.add_argument(
+        "--max-epochs",
+        type=_positive_int,
+        default=None,
+        help=f"epoch limit (default {d.max_epochs}; paper recipe 100)",
+    )
+    p.add_argument(
+        "--batch-size",
+        type=_positive_int,
+        default=None,
+        help=f"pairs per step (default {d.batch_size}; paper recipe 512)",
+    )
+    p.add_argument(
+        "--lr",
+        type=float,
+        default=None,
+        help=f"Adam (peak) learning rate (default {d.lr}; paper recipe 5e-4)",
+    )
+    p.add_argument(
+        "--schedule",
+        choices=["constant", "onecycle", "cosine"],
+        default=None,
+        help=f"learning-rate schedule (default {d.schedule}; paper recipe constant)",
+    )
     p.add_argument(
         "--patience",
         type=_positive_int,
-        default=d.patience,
-        help="early stopping: epochs without held-out improvement",
+        default=None,
+        help=f"early stopping: epochs without held-out improvement (default "
+        f"{d.patience}; paper recipe: none)",
     )
     p.add_argument(
         "--recipe",
         choices=["recommended", "paper"],
         default="recommended",
-        help="'paper': batch 512, lr 5e-4, constant, 100 epochs, no early stopping "
-        "(overrides --batch-size/--lr/--schedule/--max-epochs/--patience)",
+        help="defaults of the five options above: 'recommended' or 'paper' (batch "
+        "512, lr 5e-4, constant, 100 epochs, no early stopping, Keras init); "
+        "options given explicitly win",
     )
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--device", default=d.device, help="torch device (cpu, cuda)")
@@ -83,11 +105,6 @@ def config_from_args(args):
         holdout=min(50_000, max(2_000, samples // 4)),
         hidden=tuple(args.hidden),
         anisotropic=args.anisotropic,
-        max_epochs=args.max_epochs,
-        batch_size=args.batch_size,
-        lr=args.lr,
-        schedule=args.schedule,
-        patience=args.patience,
         seed=args.seed,
         device=args.device,
         threads=args.threads,
@@ -95,6 +112,9 @@ def config_from_args(args):
     )
     if args.recipe == "paper":
         kw.update(PAPER_RECIPE)
+    for key in ("max_epochs", "batch_size", "lr", "schedule", "patience"):
+        if getattr(args, key) is not None:
+            kw[key] = getattr(args, key)
     if args.device != "cpu":
         import torch
 

@@ -91,15 +91,23 @@ def save_fit(
     return report
 
 
+def check_output(out: str | os.PathLike, cfg: FitConfig) -> None:
+    """Fail before any work on an unknown suffix, or an anisotropic fit bound for ``.h5``
+    (the Keras layout cannot record the input kind, so it would load as isotropic)."""
+    from training.formats import weight_format
+
+    if weight_format(out) == "h5" and cfg.anisotropic:
+        raise ValueError(f"{out}: .h5 cannot mark a network as anisotropic; use .nbrdf.json")
+
+
 def fit_to_file(
     source_spec: str, out: str | os.PathLike, cfg: FitConfig | None = None, data_dir=None
 ) -> dict:
     """Open SOURCE, fit, write ``out`` and its report; nothing is written if anything fails."""
     from training.fit.sources import open_source
-    from training.formats import weight_format
 
     cfg = (cfg or FitConfig()).validate()
-    weight_format(out)  # fail on a bad output suffix before any work
+    check_output(out, cfg)
     t0 = time.perf_counter()
     source = open_source(source_spec, data_dir)
     train, held = sets_for(source.brdf, cfg, source.spec)

@@ -1,0 +1,200 @@
+"""``nbrdf fit`` / ``fit-batch`` command lines: each option, and bad input (clear error, no
+output file)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from training.cli import main
+
+TINY = ["--samples", "3000", "--max-epochs", "2", "--quiet"]
+
+
+def _fit(tmp_path, source, *extra, name="out.nbrdf.json"):
+    out = tmp_path / name
+    rc = main(["fit", source, "-o", str(out), *TINY, *extra])
+    return rc, out
+
+
+def test_fit_options_reach_the_report(tmp_path):
+    rc, out = _fit(
+        tmp_path,
+        "ggx:alpha=0.2,kd=0.2/0.1/0.05,ks=0.6",
+        "--sampling",
+        "hemisphere",
+        "--hidden",
+        "8,8",
+        "--seed",
+        "5",
+        "--device",
+        "cpu",
+        "--batch-size",
+        "256",
+        "--lr",
+        "0.002",
+        "--schedule",
+        "cosine",
+        "--patience",
+        "3",
+        "--threads",
+        "1",
+    )
+    assert rc == 0
+    from training.formats import load_weights
+
+    assert load_weights(out).hidden == (8, 8)
+    rep = json.loads((tmp_path / "out.fit.json").read_text())
+    opts = rep["options"]
+    assert opts["sampling"] == "hemisphere" and opts["hidden"] == [8, 8] and opts["seed"] == 5
+    assert opts["batch_size"] == 256 and opts["lr"] == 0.002 and opts["schedule"] == "cosine"
+    assert opts["samples"] == 3000 and opts["max_epochs"] == 2 and opts["threads"] == 1
+    assert rep["n_weights"] == 6 * 8 + 8 + 8 * 8 + 8 + 8 * 3 + 3
+    assert rep["source_kind"] == "analytic" and len(rep["source_sha256"]) == 64
+
+
+def test_fit_paper_recipe_and_anisotropic_flag(tmp_path):
+    rc, out = _fit(
+        tmp_path,
+        "aniso-ggx:alpha_x=0.1,alpha_y=0.3",
+        "--anisotropic",
+        "--recipe",
+        "paper",
+        "--max-epochs",
+        "1",
+        name="a.nbrdf.json",
+    )
+    assert rc == 0 and out.is_file()
+    rep = json.loads((tmp_path / "a.fit.json").read_text())
+    assert rep["options"]["anisotropic"] is True
+    assert rep["options"]["batch_size"] == 512 and rep["options"]["lr"] == 5e-4
+    assert rep["options"]["max_epochs"] == 1 and rep["options"]["patience"] is None
+    from training.formats import load_weights
+
+    assert load_weights(out).anisotropic
+    rc = main(["fit", "aniso-ggx", "--anisotropic", "-o", str(tmp_path / "b.h5"), *TINY])
+    assert rc == 1 and not (tmp_path / "b.h5").exists()
+
+
+def test_fit_from_released_weights(tmp_path, released_dir):
+    src = released_dir / "blue-acrylic.h5"
+    rc, out = _fit(tmp_path, str(src))
+    assert rc == 0
+    assert json.loads((tmp_path / "out.fit.json").read_text())["source_kind"] == "nbrdf"
+
+
+def test_fit_from_merl_binary(tmp_path):
+    from training.analytic import Lambert
+    from training.formats import merl
+
+    table = merl.MerlTable.tabulate(Lambert(albedo=(0.6, 0.3, 0.2)).fr, name="lam")
+    path = tmp_path / "lam.binary"
+    table.write(path)
+    rc, out = _fit(tmp_path, str(path), "--max-epochs", "4", "--batch-size", "512")
+    assert rc == 0
+    rep = json.loads((tmp_path / "out.fit.json").read_text())
+    assert rep["source_kind"] == "merl" and rep["heldout_loss"] < 0.1
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b"\x5a\x00\x00\x00" * 10, "truncated"),
+        (None, "NaN"),
+        ("invalid", "no valid"),
+    ],
+)
+def test_bad_merl_files(tmp_path, capsys, content, message):
+    from training.formats import merl
+
+    path = tmp_path / "bad.binary"
+    if content is None or content == "invalid":
+        head = np.array([90, 90, 180], "<i4").tobytes()
+        body = np.full(3 * merl.N, np.nan if content is None else -1.0, "<f8")
+        path.write_bytes(head + body.tobytes())
+    else:
+        path.write_bytes(content)
+    rc, out = _fit(tmp_path, str(path))
+    assert rc == 1 and not out.exists() and not (tmp_path / "out.fit.json").exists()
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "name, data, message",
+    [
+        ("x.bsdf", b"not a tensor file", "tensor file"),
+        ("x.h5", b"\x00garbage", "x.h5"),
+        ("x.nbrdf.json", b"{not json", "x.nbrdf.json"),
+    ],
+)
+def test_bad_files_clear_error_no_output(tmp_path, capsys, name, data, message):
+    path = tmp_path / name
+    path.write_bytes(data)
+    rc, out = _fit(tmp_path, str(path))
+    assert rc == 1 and not out.exists()
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "source, extra, message",
+    [
+        ("missing.binary", [], "no such file"),
+        ("ggx:alpha=nan", [], "alpha"),
+        ("phong:n=3", [], "unknown BRDF model"),
+        ("lambert", ["--device", "nonexistent-device"], "--device"),
+        ("no-such-material-xyz", ["--data-dir", "/nonexistent"], "unknown material"),
+    ],
+)
+def test_bad_sources_and_options(tmp_path, capsys, source, extra, message):
+    rc, out = _fit(tmp_path, source, *extra)
+    assert rc == 1 and not out.exists()
+    assert message in capsys.readouterr().err
+
+
+def test_bad_output_suffix_and_bad_hidden(tmp_path, capsys):
+    rc = main(["fit", "lambert", "-o", str(tmp_path / "x.txt"), *TINY])
+    assert rc == 1 and "unknown weights format" in capsys.readouterr().err
+    assert not (tmp_path / "x.txt").exists()
+    with pytest.raises(SystemExit):
+        main(["fit", "lambert", "-o", str(tmp_path / "y.nbrdf.json"), "--hidden", "0,a"])
+    assert "--hidden" in capsys.readouterr().err
+
+
+def test_fit_batch_writes_each_material(tmp_path):
+    out = tmp_path / "batch"
+    rc = main(
+        [
+            "fit-batch",
+            "lambert:albedo=0.3",
+            "ggx:alpha=0.2,ks=0.5",
+            "lambert:albedo=0.8",
+            "-o",
+            str(out),
+            "--format",
+            "nbrdf.bin",
+            *TINY,
+        ]
+    )
+    assert rc == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(
+        [
+            "lambert.nbrdf.bin",
+            "lambert.fit.json",
+            "ggx.nbrdf.bin",
+            "ggx.fit.json",
+            "lambert-2.nbrdf.bin",
+            "lambert-2.fit.json",
+        ]
+    )
+    reps = [json.loads((out / n).read_text()) for n in names if n.endswith(".fit.json")]
+    assert all(r["batch_size_k"] == 3 for r in reps)
+
+
+def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "batch"
+    rc = main(["fit-batch", "lambert", "missing.bsdf", "-o", str(out), *TINY])
+    assert rc == 1 and not out.exists()
+    assert "missing.bsdf" in capsys.readouterr().err

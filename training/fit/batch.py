@@ -1,0 +1,65 @@
+"""``nbrdf fit-batch``: K materials fitted at once as one stacked network (``BatchedNBRDF``
+layout, (K, P) weights), for throughput. Every material gets its own training and held-out
+sets (same seeds, so the same directions) and its own early-stopping state; the loop stops
+when all have stopped. Results equal K separate fits up to float rounding, except that all
+materials see the same batch order and run until the last one stops (keeping each one's best).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+from training.fit.config import FitConfig
+from training.fit.run import check_output, save_fit, sets_for
+from training.fit.train import fit_sets
+
+
+def output_names(names: list[str], fmt: str) -> list[str]:
+    """Unique, file-safe output names ``<name>.<fmt>`` (``-2``, ``-3`` ... for repeats)."""
+    out, seen = [], {}
+    for name in names:
+        stem = "".join(ch if ch.isalnum() or ch in "_-" else "_" for ch in name) or "material"
+        seen[stem] = seen.get(stem, 0) + 1
+        out.append(f"{stem}.{fmt}" if seen[stem] == 1 else f"{stem}-{seen[stem]}.{fmt}")
+    return out
+
+
+def fit_batch_to_dir(
+    sources: list[str],
+    out_dir: str | os.PathLike,
+    cfg: FitConfig | None = None,
+    fmt: str = "nbrdf.json",
+    data_dir=None,
+) -> list[dict]:
+    """Open all SOURCEs (failing before any training if one is bad), fit them together and
+    write ``out_dir/<name>.<fmt>`` plus ``<name>.fit.json`` for each; returns the reports."""
+    from training.fit.sources import open_source
+
+    cfg = (cfg or FitConfig()).validate()
+    if not sources:
+        raise ValueError("fit-batch needs at least one SOURCE")
+    if len(sources) > 256:
+        raise ValueError(f"fit-batch takes at most 256 sources, got {len(sources)}")
+    check_output(Path(out_dir) / f"x.{fmt}", cfg)
+    t0 = time.perf_counter()
+    opened = [open_source(s, data_dir) for s in sources]
+    sets = [sets_for(o.brdf, cfg, o.spec) for o in opened]
+    t_data = time.perf_counter() - t0
+    result = fit_sets([s[0] for s in sets], [s[1] for s in sets], cfg, desc=f"{len(sets)} fits")
+    out_dir = Path(out_dir)
+    reports = []
+    for j, (src, name) in enumerate(zip(opened, output_names([o.name for o in opened], fmt))):
+        rep = save_fit(
+            result,
+            cfg,
+            src,
+            out_dir / name,
+            j,
+            batch_size_k=len(sets),
+            data_seconds=round(t_data, 3),
+        )
+        rep["output"] = str(out_dir / name)
+        reports.append(rep)
+    return reports

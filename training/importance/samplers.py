@@ -220,6 +220,38 @@ class GGXMix(_Mixture):
         return torch.where((hz > 0) & (norm > 1e-12), dens, torch.zeros_like(dens))
 
 
+class Combined:
+    """One-sample multiple importance sampling over several samplers (balance heuristic):
+    pick sampler j with probability c_j, pdf = sum_j c_j p_j (an exact pdf again)."""
+
+    name = "combined"
+
+    def __init__(self, samplers: list, weights: list[float] | None = None):
+        if not samplers:
+            raise ValueError("Combined needs at least one sampler")
+        c = weights or [1.0] * len(samplers)
+        total = float(sum(c))
+        self.samplers = samplers
+        self.cdf = [sum(c[: j + 1]) / total for j in range(len(c))]
+        self.c = [x / total for x in c]
+
+    def sample(self, wo: Tensor, u: Tensor) -> tuple[Tensor, Tensor]:
+        wi = None
+        lo = 0.0
+        for sampler, hi in zip(self.samplers, self.cdf):
+            # rescale u0 inside the chosen interval so the sampler's own lobe choice stays uniform
+            sel = (u[..., 0] >= lo) & (u[..., 0] < hi) if hi < 1 else u[..., 0] >= lo
+            u_j = u.clone()
+            u_j[..., 0] = ((u[..., 0] - lo) / max(hi - lo, 1e-12)).clamp(0, 1 - 1e-7)
+            w_j = sampler.sample(wo, u_j)[0]
+            wi = w_j if wi is None else torch.where(sel[..., None], w_j, wi)
+            lo = hi
+        return wi, self.pdf(wi, wo)
+
+    def pdf(self, wi: Tensor, wo: Tensor) -> Tensor:
+        return sum(c * s.pdf(wi, wo) for c, s in zip(self.c, self.samplers))
+
+
 SAMPLERS = ("uniform", "cosine", "phong", "ggx")
 """sampler names accepted by ``make_sampler``"""
 

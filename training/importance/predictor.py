@@ -1,0 +1,178 @@
+"""The latent -> sampling-parameters predictor (paper Sec. 3.3 / 4.4).
+
+A small MLP maps a material's 32-D autoencoder latent to the two parameters of each sampling
+model: (log10 exponent, weight) of Blinn-Phong and (log10 alpha, weight) of GGX. Trained on
+the fitted labels (``is_labels.json``) of the autoencoder's MERL training split with an MSE on
+standardised targets (weights mapped through a sigmoid into [0, W_MAX]); reported on the test
+split. Checkpoint ``importance_sampling.pt``: {'config', 'state_dict', 'latent_mean',
+'latent_std', 'target_mean', 'target_std', 'train_names', 'test_names'}.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from training.importance.samplers import ALPHA_RANGE, W_MAX
+
+TARGETS = ("phong.log10_exponent", "phong.weight", "ggx.log10_alpha", "ggx.weight")
+EXPONENT_CLIP = (1.0, 20000.0)
+"""predicted Blinn-Phong exponents are clipped into this range (the label search range)"""
+
+
+@dataclass
+class PredictorConfig:
+    """Architecture and training of the predictor."""
+
+    hidden: tuple[int, ...] = (64, 64)
+    """hidden widths of the MLP 32 -> ... -> 4"""
+    epochs: int = 3000
+    """full-batch Adam steps"""
+    lr: float = 3e-3
+    """Adam learning rate (cosine-decayed to 1 %)"""
+    weight_decay: float = 1e-3
+    """AdamW weight decay"""
+    latent_noise: float = 0.05
+    """std of Gaussian noise added to standardised latents during training"""
+    seed: int = 0
+    """torch seed"""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class ISPredictor(nn.Module):
+    """latent (K, 32) -> raw outputs (K, 4) in standardised target space."""
+
+    def __init__(self, latent_dim: int = 32, hidden: tuple[int, ...] = (64, 64)):
+        super().__init__()
+        widths = (latent_dim, *hidden)
+        layers: list[nn.Module] = []
+        for a, b in zip(widths[:-1], widths[1:]):
+            layers += [nn.Linear(a, b), nn.SiLU()]
+        layers.append(nn.Linear(widths[-1], len(TARGETS)))
+        self.net = nn.Sequential(*layers)
+
+    def forward(self, z: Tensor) -> Tensor:
+        return self.net(z)
+
+
+def labels_to_targets(labels: dict, names: list[str]) -> np.ndarray:
+    """(K, 4) targets: log10 exponent, weight, log10 alpha, weight."""
+    rows = []
+    for n in names:
+        e = labels[n]
+        rows.append(
+            [
+                math.log10(e["phong"]["exponent"]),
+                e["phong"]["weight"],
+                math.log10(e["ggx"]["alpha"]),
+                e["ggx"]["weight"],
+            ]
+        )
+    return np.asarray(rows, dtype=np.float64)
+
+
+def targets_to_params(t: np.ndarray) -> list[dict]:
+    """(K, 4) targets -> [{'phong': {...}, 'ggx': {...}}], clipped into the valid ranges."""
+    out = []
+    for row in np.asarray(t, dtype=np.float64):
+        out.append(
+            {
+                "phong": {
+                    "exponent": float(np.clip(10 ** row[0], *EXPONENT_CLIP)),
+                    "weight": float(np.clip(row[1], 0.0, W_MAX)),
+                },
+                "ggx": {
+                    "alpha": float(np.clip(10 ** row[2], *ALPHA_RANGE)),
+                    "weight": float(np.clip(row[3], 0.0, W_MAX)),
+                },
+            }
+        )
+    return out
+
+
+class Predictor:
+    """A trained predictor with its normalisation; ``predict(latents (K, 32))`` -> params."""
+
+    def __init__(self, state: dict):
+        cfg = PredictorConfig(
+            **{k: tuple(v) if k == "hidden" else v for k, v in state["config"].items()}
+        )
+        self.config = cfg
+        self.latent_mean = np.asarray(state["latent_mean"]).astype(np.float32)
+        self.latent_std = np.asarray(state["latent_std"]).astype(np.float32)
+        self.target_mean = np.asarray(state["target_mean"]).astype(np.float64)
+        self.target_std = np.asarray(state["target_std"]).astype(np.float64)
+        self.model = ISPredictor(len(self.latent_mean), cfg.hidden)
+        self.model.load_state_dict(state["state_dict"])
+        self.model.eval()
+        self.state = state
+
+    @property
+    def latent_dim(self) -> int:
+        return len(self.latent_mean)
+
+    def predict_targets(self, latents: np.ndarray) -> np.ndarray:
+        z = np.asarray(latents, dtype=np.float32)
+        if z.ndim == 1:
+            z = z[None]
+        if z.ndim != 2 or z.shape[1] != self.latent_dim:
+            raise ValueError(f"latents must have shape (K, {self.latent_dim}), got {z.shape}")
+        if not np.all(np.isfinite(z)):
+            raise ValueError("latents contain NaN or Inf")
+        with torch.no_grad():
+            x = torch.from_numpy((z - self.latent_mean) / self.latent_std)
+            raw = self.model(x).double().numpy()
+        return raw * self.target_std + self.target_mean
+
+    def predict(self, latents: np.ndarray) -> list[dict]:
+        """(K, 32) -> [{'phong': {'exponent', 'weight'}, 'ggx': {'alpha', 'weight'}}]."""
+        return targets_to_params(self.predict_targets(latents))
+
+
+def train(latents: np.ndarray, targets: np.ndarray, cfg: PredictorConfig) -> dict:
+    """Fit the MLP on (K, 32) latents and (K, 4) targets -> checkpoint state dict."""
+    torch.manual_seed(cfg.seed)
+    lm, ls = latents.mean(0), latents.std(0) + 1e-6
+    tm, ts = targets.mean(0), targets.std(0) + 1e-6
+    x = torch.from_numpy(((latents - lm) / ls).astype(np.float32))
+    y = torch.from_numpy(((targets - tm) / ts).astype(np.float32))
+    model = ISPredictor(latents.shape[1], cfg.hidden)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, cfg.epochs, eta_min=cfg.lr * 0.01)
+    for _ in range(cfg.epochs):
+        noisy = x + cfg.latent_noise * torch.randn_like(x)
+        loss = ((model(noisy) - y) ** 2).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+    return {
+        "config": cfg.to_dict(),
+        "state_dict": model.state_dict(),
+        "latent_mean": torch.from_numpy(lm.astype(np.float32)),
+        "latent_std": torch.from_numpy(ls.astype(np.float32)),
+        "target_mean": torch.from_numpy(tm.astype(np.float64)),
+        "target_std": torch.from_numpy(ts.astype(np.float64)),
+        "final_train_loss": float(loss),
+    }
+
+
+def load_predictor(path: Path | None = None) -> Predictor:
+    """Load ``importance_sampling.pt`` (default: the default bundle's); clear errors."""
+    from training.bundle import BUNDLE_DIR
+
+    path = Path(path) if path else BUNDLE_DIR / "importance_sampling.pt"
+    if not path.is_file():
+        raise FileNotFoundError(f"no importance-sampling predictor at {path}; run `nbrdf train-is`")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        return Predictor(state)
+    except Exception as e:  # noqa: BLE001 - any unreadable checkpoint is one clear error
+        raise ValueError(f"cannot load the importance-sampling predictor {path}: {e}") from e

@@ -1,0 +1,163 @@
+"""``nbrdf train-is``: train the predictor on the AE training split, report on the test split.
+
+Report (JSON, ``benchmarks/results/is_predictor.json``): per test material the fitted and
+predicted parameters, the parameter errors (|delta log10 exponent|, |delta weight|,
+|delta log10 alpha|) and, what matters for rendering, the label objective J (relative variance
+of f cos / pdf, ``training.importance.labels``) at the predicted parameters against the fitted
+ones and against cosine sampling; the same for two baselines (the training-set mean and the
+nearest training latent) so the network's value is visible.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from training.importance.labels import FastPdf, LabelConfig, build_viewset
+from training.importance.predictor import (
+    Predictor,
+    PredictorConfig,
+    labels_to_targets,
+    targets_to_params,
+    train,
+)
+
+
+def _objective(fast: FastPdf, vs, k: int, model: str, shape: float, weight: float) -> float:
+    g = vs.g[k]
+    mean = (g / vs.q).mean(-1)
+    ok = mean > 1e-10
+    p = fast.mixture(model, torch.tensor([shape]).double(), torch.tensor([weight]).double())[0, 0]
+    second = (g * g / vs.q / p.clamp(min=1e-300)).mean(-1)
+    rv = second / mean.clamp(min=1e-10) ** 2 - 1
+    return float((rv * ok).sum() / ok.sum().clamp(min=1))
+
+
+def evaluate(params: list[dict], names: list[str], labels: dict, flat: np.ndarray) -> dict:
+    """Parameter errors and objective ratios of predicted ``params`` on ``names``."""
+    vs = build_viewset(flat, LabelConfig())
+    fast = FastPdf(vs)
+    rows = []
+    for k, (n, p) in enumerate(zip(names, params)):
+        lab = labels[n]
+        row = {
+            "name": n,
+            "predicted": p,
+            "fitted": {
+                m: {kk: lab[m][kk] for kk in lab[m] if kk in ("exponent", "alpha", "weight")}
+                for m in ("phong", "ggx")
+            },
+        }
+        row["err_log10_exponent"] = abs(
+            np.log10(p["phong"]["exponent"]) - np.log10(lab["phong"]["exponent"])
+        )
+        row["err_phong_weight"] = abs(p["phong"]["weight"] - lab["phong"]["weight"])
+        row["err_log10_alpha"] = abs(np.log10(p["ggx"]["alpha"]) - np.log10(lab["ggx"]["alpha"]))
+        row["err_ggx_weight"] = abs(p["ggx"]["weight"] - lab["ggx"]["weight"])
+        for m, key in (("phong", "exponent"), ("ggx", "alpha")):
+            jp = _objective(fast, vs, k, m, p[m][key], p[m]["weight"])
+            jf = _objective(fast, vs, k, m, lab[m][key], lab[m]["weight"])
+            row[f"J_{m}_predicted"], row[f"J_{m}_fitted"] = jp, jf
+        row["J_cosine"] = lab["cosine_objective"]
+        rows.append(row)
+    summary = {}
+    for key in ("err_log10_exponent", "err_phong_weight", "err_log10_alpha", "err_ggx_weight"):
+        summary[f"mean_{key}"] = float(np.mean([r[key] for r in rows]))
+    for m in ("phong", "ggx"):
+        ratio = [r[f"J_{m}_predicted"] / max(r[f"J_{m}_fitted"], 1e-12) for r in rows]
+        summary[f"median_J_{m}_predicted_over_fitted"] = float(np.median(ratio))
+        summary[f"geomean_J_{m}_predicted_over_fitted"] = float(np.exp(np.mean(np.log(ratio))))
+        summary[f"n_J_{m}_predicted_below_cosine"] = int(
+            sum(r[f"J_{m}_predicted"] < r["J_cosine"] for r in rows)
+        )
+    return {"summary": summary, "materials": rows}
+
+
+def bundle_latents(names: list[str]) -> tuple[np.ndarray, str]:
+    """Latents (K, 32) of library materials from the default bundle, and its manifest hash."""
+    from training.bundle import load_bundle
+
+    bundle = load_bundle()
+    z = np.stack([np.asarray(bundle.material(n).latent, dtype=np.float32) for n in names])
+    tag = json.dumps(bundle.manifest.get("files", {}), sort_keys=True)
+    import hashlib
+
+    return z, hashlib.sha256(tag.encode()).hexdigest()[:16]
+
+
+def train_command(args) -> int:
+    from training.autoencoder.data import load_split
+    from training.formats.errors import atomic_write_text
+    from training.importance.labels import LabelConfig  # noqa: F401
+    from training.library import Library
+
+    torch.set_num_threads(2)
+    from training.bundle import BUNDLE_DIR
+
+    labels_path = args.labels or BUNDLE_DIR / "is_labels.json"
+    if not Path(labels_path).is_file():
+        raise FileNotFoundError(f"no labels at {labels_path}; run `nbrdf is-labels` first")
+    labels = json.loads(Path(labels_path).read_text())
+    split = load_split()
+    train_names = [n for n in split["train"] if n in labels]
+    test_names = [n for n in split["test"] if n in labels]
+    if len(train_names) < 10 or not test_names:
+        raise ValueError(f"labels cover {len(train_names)} train / {len(test_names)} test names")
+    names = train_names + test_names
+    z, bundle_tag = bundle_latents(names)
+    z_train, z_test = z[: len(train_names)], z[len(train_names) :]
+    cfg = PredictorConfig(seed=args.seed)
+    if args.epochs:
+        cfg.epochs = int(args.epochs)
+    t0 = time.perf_counter()
+    state = train(z_train, labels_to_targets(labels, train_names), cfg)
+    seconds = time.perf_counter() - t0
+    state.update(
+        train_names=train_names,
+        test_names=test_names,
+        bundle=bundle_tag,
+        labels_file=str(Path(labels_path).name),
+    )
+    pred = Predictor(state)
+    lib = Library(args.data_dir)
+    flat_test = np.stack([lib.load(n).flat() for n in test_names])
+    report = {
+        "command": "nbrdf train-is" + (f" --epochs {args.epochs}" if args.epochs else ""),
+        "config": cfg.to_dict(),
+        "train_seconds": seconds,
+        "n_train": len(train_names),
+        "n_test": len(test_names),
+        "bundle": bundle_tag,
+    }
+    report["test"] = evaluate(pred.predict(z_test), test_names, labels, flat_test)
+    mean_t = labels_to_targets(labels, train_names).mean(0, keepdims=True)
+    report["baseline_train_mean"] = evaluate(
+        targets_to_params(np.repeat(mean_t, len(test_names), 0)), test_names, labels, flat_test
+    )["summary"]
+    dist = ((z_test[:, None] - z_train[None]) ** 2).sum(-1)
+    nn_t = labels_to_targets(labels, train_names)[dist.argmin(1)]
+    report["baseline_nearest_latent"] = evaluate(
+        targets_to_params(nn_t), test_names, labels, flat_test
+    )["summary"]
+    flat_train = np.stack([lib.load(n).flat() for n in train_names])
+    report["train"] = evaluate(pred.predict(z_train), train_names, labels, flat_train)["summary"]
+    out = Path(args.output or BUNDLE_DIR / "importance_sampling.pt")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    torch.save(state, tmp)
+    tmp.replace(out)
+    rep = Path(args.report)
+    rep.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(rep, json.dumps(report, indent=1) + "\n")
+    s = report["test"]["summary"]
+    print(
+        f"wrote {out} and {rep}; test: |dlog10 n| {s['mean_err_log10_exponent']:.3f}, "
+        f"|dw| {s['mean_err_phong_weight']:.3f}, median J_pred/J_fit Phong "
+        f"{s['median_J_phong_predicted_over_fitted']:.3f} GGX "
+        f"{s['median_J_ggx_predicted_over_fitted']:.3f}"
+    )
+    return 0

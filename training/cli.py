@@ -18,6 +18,7 @@ COMMAND_MODULES = [
     "training.commands.core",
     "training.commands.autoencoder",
     "training.commands.fit",
+    "training.commands.importance",
 ]
 
 

@@ -42,7 +42,7 @@ def _sampling_params(props) -> tuple[str, float, float]:
     def get(key, default):
         return props[key] if (key in props) else default
 
-    if ("sampling" in props):
+    if "sampling" in props:
         from training.importance.schema import validate_document
 
         doc = json.loads(Path(str(props["sampling"])).read_text())
@@ -70,7 +70,7 @@ def register():
     class NBRDFBsdf(mi.BSDF):
         def __init__(self, props):
             mi.BSDF.__init__(self, props)
-            if not ("filename" in props):
+            if "filename" not in props:
                 raise ValueError("nbrdf plugin needs a 'filename' (.nbrdf.json, .nbrdf.bin, .h5)")
             w = _load_network(str(props["filename"]))
             self.layers = [

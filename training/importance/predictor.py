@@ -81,7 +81,7 @@ def labels_to_targets(labels: dict, names: list[str]) -> np.ndarray:
 def targets_to_params(t: np.ndarray) -> list[dict]:
     """(K, 4) targets -> [{'phong': {...}, 'ggx': {...}}], clipped into the valid ranges."""
     out = []
-    for row in np.asarray(t, dtype=np.float64):
+    for row in np.clip(np.asarray(t, dtype=np.float64), -30.0, 30.0):
         out.append(
             {
                 "phong": {
@@ -160,7 +160,7 @@ def train(latents: np.ndarray, targets: np.ndarray, cfg: PredictorConfig) -> dic
         "latent_std": torch.from_numpy(ls.astype(np.float32)),
         "target_mean": torch.from_numpy(tm.astype(np.float64)),
         "target_std": torch.from_numpy(ts.astype(np.float64)),
-        "final_train_loss": float(loss),
+        "final_train_loss": float(loss.detach()),
     }
 
 

@@ -133,3 +133,20 @@ def test_scene_and_level_validation():
     assert scene.mask.any() and scene.wo[:, 2].min() > 0
     with pytest.raises(ValueError, match="levels"):
         render_progressive(scene, torch.zeros(1, 675), Cosine(), [4, 2])
+
+
+def test_light_cone_reference_sampler_is_unbiased(two):
+    """Veach reference strategy (cosine + cones towards the lights) agrees with cosine alone on
+    a diffuse material, and is far less noisy."""
+    from training.importance.samplers import Combined
+
+    scene = make_scene("veach", 8)
+    flat = two[2:]  # white-fabric
+    mixed = Combined([Cosine(), *scene.light_samplers])
+    ref = render_progressive(scene, flat, mixed, [2048], seed=3).images[-1]
+    cos = render_progressive(scene, flat, Cosine(), [8192], seed=4).images[-1]
+    rel = float((cos.mean() - ref.mean()).abs() / ref.mean())
+    assert rel < 0.05, rel
+    again = render_progressive(scene, flat, mixed, [64], seed=5).images[-1]
+    cos64 = render_progressive(scene, flat, Cosine(), [64], seed=6).images[-1]
+    assert ((again - ref) ** 2).mean() < 0.25 * ((cos64 - ref) ** 2).mean()

@@ -47,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     cv = sub.add_parser("is-convergence", help="Monte Carlo convergence benchmark of the samplers")
     cv.add_argument("--scene", choices=("sphere-env", "veach", "all"), default="all")
-    cv.add_argument("--size", type=int, default=48, help="image side in pixels")
+    cv.add_argument("--size", type=int, default=32, help="image width in pixels")
     cv.add_argument("--max-spp", type=int, default=1024)
     cv.add_argument("--ref-spp", type=int, default=4096)
     cv.add_argument("--materials", nargs="*", default=None, help="default: the 20 test materials")

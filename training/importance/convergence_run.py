@@ -1,10 +1,11 @@
 """``nbrdf is-convergence``: the sampling benchmark (paper Fig. 13, 14, 16).
 
-For each scene: the reference at ``--ref-spp`` (one-sample MIS of cosine, fitted Blinn-Phong
-and fitted GGX, balance heuristic), then every method progressively to ``--max-spp``; errors
-per material against the reference, averaged over the materials (the 20 AE test materials by
-default). Writes ``is_convergence_<scene>.json``, ``is_convergence_<scene>.png`` (metrics vs
-spp and vs time) and ``is_grid_<scene>.png`` (images at 64 spp with RMSE).
+For each scene: the reference at ``--ref-spp`` (one-sample MIS of cosine, fitted Blinn-Phong,
+fitted GGX and, in the veach scene, cones towards each light; balance heuristic), then every
+method progressively to ``--max-spp``; errors per material against the reference, averaged
+over the materials (the 20 AE test materials by default). Writes ``is_convergence_<scene>.json``,
+``is_convergence_<scene>.png`` (metrics vs spp and vs time) and ``is_grid_<scene>.png``
+(images at 64 spp with RMSE).
 """
 
 from __future__ import annotations
@@ -71,6 +72,7 @@ def run_scene(
             Cosine(),
             make_method("phong-fitted", fitted, None),
             make_method("ggx-fitted", fitted, None),
+            *scene.light_samplers,
         ]
     )
     ref = render_progressive(

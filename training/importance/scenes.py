@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import torch
 from torch import Tensor
@@ -50,6 +50,8 @@ class Scene:
     position: Tensor  # (P, 3) world
     incident: Callable[[Tensor, Tensor], Tensor]
     """(position (P, 1, 3), world directions (..., P, S, 3)) -> radiance (..., P, S, 3)"""
+    light_samplers: list = field(default_factory=list)
+    """extra samplers of the reference render (local frame), e.g. cones towards the lights"""
 
     def to_world(self, local: Tensor) -> Tensor:
         """Local directions (..., P, S, 3) -> world (..., P, S, 3)."""
@@ -78,17 +80,23 @@ def sphere_env(size: int) -> Scene:
     )
 
 
+def sphere_hit(pos: Tensor, w: Tensor, centre: Tensor, radius: float) -> tuple[Tensor, Tensor]:
+    """Rays pos + t w (..., 3) against a sphere: (hit (...), t (...)). Shared by the radiance
+    and the cone sampler's pdf so both agree on every direction."""
+    oc = pos - centre
+    b = (oc * w).sum(-1)
+    disc = b * b - ((oc * oc).sum(-1) - radius * radius)
+    t = -b - torch.sqrt(disc.clamp(min=0))
+    return (disc > 0) & (t > 0), t
+
+
 def _light_radiance(pos: Tensor, w: Tensor) -> Tensor:
     """Radiance along rays pos + t w (t > 0): the nearest light hit, else the background."""
     out = torch.full_like(w, BACKGROUND)
     best = torch.full(w.shape[:-1], float("inf"), dtype=w.dtype)
     for centre, radius, colour in LIGHTS:
-        c = torch.tensor(centre, dtype=w.dtype)
-        oc = pos - c
-        b = (oc * w).sum(-1)
-        disc = b * b - ((oc * oc).sum(-1) - radius * radius)
-        t = -b - torch.sqrt(disc.clamp(min=0))
-        hit = (disc > 0) & (t > 0) & (t < best)
+        hit, t = sphere_hit(pos, w, torch.tensor(centre, dtype=w.dtype), radius)
+        hit = hit & (t < best)
         best = torch.where(hit, t, best)
         le = torch.tensor(colour, dtype=w.dtype) * (LIGHT_POWER / radius**2)
         out = torch.where(hit[..., None], le.expand_as(w), out)
@@ -116,7 +124,44 @@ def veach(size: int) -> Scene:
     wo_world = -d[mask]
     p = len(pos)
     frame = torch.eye(3).expand(p, 3, 3).clone()  # plane z = 0: local frame = world frame
-    return Scene("veach", height, width, mask, wo_world, frame, pos, _incident_veach)
+    cones = [ConeSampler(pos, torch.tensor(c), r) for c, r, _ in LIGHTS]
+    return Scene("veach", height, width, mask, wo_world, frame, pos, _incident_veach, cones)
+
+
+class ConeSampler:
+    """Uniform directions in the cone from each shading point towards a spherical light
+    (local frame = world frame, as on the veach plane); pdf = 1 / (2 pi (1 - cos theta_max))
+    for directions that hit the light. Used for the reference render only."""
+
+    name = "light-cone"
+
+    def __init__(self, position: Tensor, centre: Tensor, radius: float):
+        self.position, self.centre, self.radius = position[:, None, :], centre, radius
+        d = centre - position  # (P, 3)
+        dist = d.norm(dim=-1, keepdim=True)
+        self.axis = (d / dist)[:, None, :]  # (P, 1, 3)
+        self.cos_max = torch.sqrt((1 - (radius / dist) ** 2).clamp(min=0))[:, None, :]  # (P,1,1)
+        ref = torch.where(
+            self.axis[..., 2:3].abs() < 0.9,
+            torch.tensor([0.0, 0.0, 1.0]),
+            torch.tensor([1.0, 0.0, 0.0]),
+        )
+        t = torch.linalg.cross(ref.expand_as(self.axis), self.axis)
+        self.t = t / t.norm(dim=-1, keepdim=True)
+        self.b = torch.linalg.cross(self.axis, self.t)
+
+    def sample(self, wo: Tensor, u: Tensor) -> tuple[Tensor, Tensor]:
+        cos_t = 1 - u[..., 1:2] * (1 - self.cos_max)
+        sin_t = torch.sqrt((1 - cos_t * cos_t).clamp(min=0))
+        phi = 2 * math.pi * u[..., 2:3]
+        wi = sin_t * (torch.cos(phi) * self.t + torch.sin(phi) * self.b) + cos_t * self.axis
+        return wi, self.pdf(wi, wo)
+
+    def pdf(self, wi: Tensor, wo: Tensor) -> Tensor:
+        # "inside the cone" = "the ray hits the light", tested exactly as the radiance does, so
+        # float rounding at the silhouette cannot give a hit direction a pdf without the cone
+        inside, _ = sphere_hit(self.position, wi, self.centre.to(wi.dtype), self.radius)
+        return inside.to(wi.dtype) / (2 * math.pi * (1 - self.cos_max[..., 0]).clamp(min=1e-12))
 
 
 def _incident_veach(pos: Tensor, w: Tensor) -> Tensor:

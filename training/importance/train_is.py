@@ -77,6 +77,48 @@ def evaluate(params: list[dict], names: list[str], labels: dict, flat: np.ndarra
     return {"summary": summary, "materials": rows}
 
 
+def ood_probe(pred: Predictor, z_train: np.ndarray, z_test: np.ndarray) -> list[dict]:
+    """What the predictor does off the training distribution: test latents pushed away from
+    the training mean by factors 1..16, and random Gaussian latents of growing norm."""
+    from training.bundle import load_bundle
+
+    bundle = load_bundle()
+    mean = z_train.mean(0)
+    rows = []
+    rng = np.random.default_rng(0)
+    for factor in (1.0, 2.0, 4.0, 8.0, 16.0):
+        z = (mean + (z_test - mean) * factor).astype(np.float32)
+        p = pred.predict(z)
+        maha = bundle.mahalanobis(z)
+        rand = (mean + rng.normal(size=z_test.shape) * z_train.std(0) * factor).astype(np.float32)
+        pr = pred.predict(rand)
+        rows.append(
+            {
+                "factor": factor,
+                "median_mahalanobis": float(np.median(maha)),
+                "fraction_out_of_distribution": float(np.mean(maha > bundle.ood_threshold)),
+                "phong_exponent_range": [
+                    min(q["phong"]["exponent"] for q in p),
+                    max(q["phong"]["exponent"] for q in p),
+                ],
+                "phong_weight_range": [
+                    min(q["phong"]["weight"] for q in p),
+                    max(q["phong"]["weight"] for q in p),
+                ],
+                "ggx_alpha_range": [
+                    min(q["ggx"]["alpha"] for q in p),
+                    max(q["ggx"]["alpha"] for q in p),
+                ],
+                "random_latents_phong_exponent_range": [
+                    min(q["phong"]["exponent"] for q in pr),
+                    max(q["phong"]["exponent"] for q in pr),
+                ],
+                "random_latents_median_mahalanobis": float(np.median(bundle.mahalanobis(rand))),
+            }
+        )
+    return rows
+
+
 def bundle_latents(names: list[str]) -> tuple[np.ndarray, str]:
     """Latents (K, 32) of library materials from the default bundle, and its manifest hash."""
     from training.bundle import load_bundle
@@ -145,6 +187,7 @@ def train_command(args) -> int:
     )["summary"]
     flat_train = np.stack([lib.load(n).flat() for n in train_names])
     report["train"] = evaluate(pred.predict(z_train), train_names, labels, flat_train)["summary"]
+    report["ood_probe"] = ood_probe(pred, z_train, z_test)
     out = Path(args.output or BUNDLE_DIR / "importance_sampling.pt")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp")

@@ -126,3 +126,21 @@ def test_config_validation():
         FitConfig(sampling="grid").validate()
     with pytest.raises(ValueError, match="lr"):
         FitConfig(lr=-1).validate()
+
+
+def test_anisotropic_fit_recovers_aniso_ggx_where_isotropic_cannot():
+    from training.analytic import AnisoGGX
+    from training.evaluate import ProtocolConfig, evaluate
+
+    brdf = AnisoGGX(alpha_x=0.08, alpha_y=0.35, kd=(0.2, 0.15, 0.1), ks=0.6)
+    proto = ProtocolConfig(size=48, env_samples=32, brdf_samples=20_000)
+    cfg = dict(SMALL, samples=60_000, holdout=5_000, max_epochs=12)
+    aniso = fit_brdf(brdf, FitConfig(**cfg, anisotropic=True)).model().to_weights()
+    assert aniso.anisotropic
+    got = evaluate(aniso, brdf, proto)["summary"]
+    # stated tolerance: SSIM > 0.98, log-L1 (all four angles sampled) < 0.03
+    assert got["ssim"] > 0.98 and got["log_l1"] < 0.03, got
+    with pytest.warns(UserWarning, match="anisotropic source"):
+        iso = fit_brdf(brdf, FitConfig(**cfg)).model().to_weights()
+    base = evaluate(iso, brdf, proto)["summary"]
+    assert base["ssim"] < got["ssim"] - 0.05 and base["log_l1"] > 2 * got["log_l1"], base

@@ -164,6 +164,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--data-dir", type=Path, default=None)
     ev.set_defaults(func=cmd_eval)
 
+    bench = sub.add_parser("bench-fit", help="fitting benchmarks (write benchmarks/results/)")
+    bench.add_argument("which", choices=["speed", "accuracy", "merl", "batch", "sizes"])
+    bench.add_argument(
+        "--materials",
+        nargs="*",
+        default=None,
+        help="RGL .bsdf files (speed, accuracy) or MERL names (merl, batch)",
+    )
+    bench.add_argument("--methods", default=None, help="accuracy: comma-separated methods")
+    bench.add_argument(
+        "--paper-epochs",
+        type=_positive_int,
+        default=100,
+        help="speed: epochs of the paper recipe actually run (extrapolated)",
+    )
+    bench.add_argument("--epochs", type=_positive_int, default=10, help="batch: fixed epochs")
+    bench.add_argument("--size", type=_positive_int, default=128, help="render size")
+    bench.add_argument("--out", type=Path, default=None, help="JSON path (PNG beside it)")
+    bench.add_argument("--data-dir", type=Path, default=None)
+    bench.set_defaults(func=cmd_bench)
+
 
 def cmd_fit(args) -> int:
     from training.fit import fit_to_file, report_path
@@ -206,4 +227,41 @@ def cmd_eval(args) -> int:
     print(f"  BRDF-space log-L1 (Eq. 1, fresh samples): {s['log_l1']:.5f}")
     if args.plots:
         print(f"  plots in {args.plots}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from training.data import default_data_dir
+    from training.evaluate import ProtocolConfig
+    from training.fit.config import FitConfig
+
+    data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
+    results = Path("benchmarks/results")
+    out = args.out or results / f"fit_{args.which}.json"
+    proto = ProtocolConfig(size=args.size)
+    rgl = args.materials or [str(p) for p in sorted((data_dir / "rgl-measured").glob("*.bsdf"))]
+    if args.which == "speed":
+        from training.fit import bench_speed
+
+        bench_speed.run(rgl, out, args.paper_epochs)
+    elif args.which == "accuracy":
+        from training.fit import bench_accuracy
+
+        methods = args.methods.split(",") if args.methods else bench_accuracy.METHODS_DEFAULT
+        bench_accuracy.run(
+            [Path(p) for p in rgl], data_dir, out, methods, FitConfig(progress=False), proto
+        )
+    elif args.which in ("merl", "batch"):
+        from training.fit import bench_merl
+
+        names = args.materials or list(bench_merl.DEFAULT_MERL)
+        if args.which == "merl":
+            bench_merl.run_proxy(names, data_dir, out, proto, FitConfig(progress=False))
+        else:
+            bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))
+    else:
+        from training.fit import bench_sizes
+
+        bench_sizes.run([Path(p) for p in rgl], data_dir, out, proto)
+    print(f"wrote {out}")
     return 0

@@ -23,15 +23,15 @@ class FitConfig:
     """hidden layer widths; (21, 21) is the paper's 675-weight network"""
     anisotropic: bool = False
     """keep phi_h in the network input and sample it ("hd6-aniso")"""
-    max_epochs: int = 40
+    max_epochs: int = 15
     """upper bound on passes over the training set"""
-    batch_size: int = 4096
+    batch_size: int = 1024
     """pairs per optimiser step"""
-    lr: float = 5e-3
+    lr: float = 2e-3
     """Adam learning rate (the peak rate for 'onecycle')"""
     schedule: str = "onecycle"
     """learning-rate schedule over max_epochs: 'constant', 'onecycle' or 'cosine'"""
-    patience: int | None = 6
+    patience: int | None = 4
     """stop after this many epochs without a held-out improvement of min_delta (None: never)"""
     min_delta: float = 1e-3
     """relative held-out improvement that counts for patience"""

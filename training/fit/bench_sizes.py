@@ -1,0 +1,153 @@
+"""``nbrdf bench-fit sizes``: network size sweep (paper Fig. 17). Hidden widths 4..32 with one
+and two hidden layers, fitted with the recommended recipe to RGL measurements, scored by mean
+SSIM; plotted against memory (float32 bytes) and against evaluation cost (measured seconds per
+million f_r evaluations in torch on 2 threads, and multiply-adds), with the parametric
+baselines of ``fit_accuracy.json`` on the same axes when that file exists."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+WIDTHS = (4, 8, 12, 16, 21, 32)
+
+
+def eval_cost(fr, n: int = 1_000_000, repeats: int = 3) -> float:
+    """Seconds per million evaluations of ``fr(wi, wo)`` (torch tensors), best of repeats."""
+    import torch
+
+    from training.fit.sampling import sample_directions
+
+    wi, wo = (torch.from_numpy(a).float() for a in sample_directions(n, seed=5))
+    best = float("inf")
+    with torch.no_grad():
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fr(wi, wo)
+            best = min(best, time.perf_counter() - t0)
+    return best * 1e6 / n
+
+
+def run(bsdfs: list[Path], data_dir: Path, out: Path, proto) -> dict:
+    import torch
+
+    from training.evaluate import evaluate, render_views
+    from training.fit.config import FitConfig
+    from training.fit.run import sets_for
+    from training.fit.sources import open_source
+    from training.fit.train import fit_sets
+    from training.model import n_weights
+    from training.render import nbrdf_fr
+
+    torch.set_num_threads(2)
+    doc = json.loads(out.read_text()) if out.is_file() else {"sizes": {}}
+    refs = [open_source(str(b)) for b in bsdfs]
+    views = [render_views(r.brdf, proto) for r in refs]
+    for layers in (1, 2):
+        for w in WIDTHS:
+            hidden = (w,) * layers
+            key = "x".join(map(str, hidden))
+            cfg = FitConfig(hidden=hidden, progress=False)
+            ssim, mae = [], []
+            last = None
+            for ref, v in zip(refs, views):
+                tr, he = sets_for(ref.brdf, cfg, ref.spec)
+                res = fit_sets([tr], [he], cfg, desc=f"{ref.name} {key}")
+                last = res
+                s = evaluate(res.model().to_weights(), ref.brdf, proto, v)["summary"]
+                ssim.append(s["ssim"])
+                mae.append(s["mae"])
+            fr = nbrdf_fr(last.flat, hidden)
+            widths = (6, *hidden, 3)
+            doc["sizes"][key] = {
+                "hidden": list(hidden),
+                "n_weights": n_weights(hidden),
+                "memory_bytes": 4 * n_weights(hidden),
+                "mult_adds": int(sum(a * b for a, b in zip(widths[:-1], widths[1:]))),
+                "seconds_per_million": eval_cost(fr),
+                "ssim": float(np.mean(ssim)),
+                "mae": float(np.mean(mae)),
+                "per_material_ssim": ssim,
+            }
+            print(key, doc["sizes"][key]["memory_bytes"], f"{np.mean(ssim):.4f}", flush=True)
+            doc["materials"] = [r.name for r in refs]
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(doc, indent=1))
+    _analytic_points(doc, out.parent / "fit_accuracy.json", [r.name for r in refs])
+    out.write_text(json.dumps(doc, indent=1))
+    chart(doc, out.with_suffix(".png"))
+    return doc
+
+
+def _analytic_points(doc: dict, acc_path: Path, names: list[str]) -> None:
+    """Baselines' mean SSIM on the same materials (from fit_accuracy.json) and their cost."""
+
+    from training.baselines import BASELINES
+
+    if not acc_path.is_file():
+        return
+    acc = json.loads(acc_path.read_text())["materials"]
+    doc["analytic"] = {}
+    for m, model in BASELINES.items():
+        vals = [
+            acc[n]["methods"][m]["summary"]["ssim"]
+            for n in names
+            if n in acc and m in acc[n]["methods"]
+        ]
+        if not vals:
+            continue
+        raw = model.raw_init(model.starts()[0])
+        cost = eval_cost(lambda a, b, model=model, raw=raw: model.fr(a, b, raw))
+        doc["analytic"][m] = {
+            "ssim": float(np.mean(vals)),
+            "memory_bytes": 4 * model.n_params,
+            "seconds_per_million": cost,
+            "n_materials": len(vals),
+        }
+    for m in ("released",):
+        vals = [
+            acc[n]["methods"][m]["summary"]["ssim"]
+            for n in names
+            if n in acc and m in acc[n]["methods"]
+        ]
+        if vals:
+            doc["released_21x21_ssim"] = float(np.mean(vals))
+
+
+def chart(doc: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.3))
+    for ax, xkey, xlabel in (
+        (axes[0], "memory_bytes", "memory (bytes, float32, log)"),
+        (axes[1], "seconds_per_million", "s per 1e6 evaluations (log)"),
+    ):
+        for layers, style in ((1, "o-"), (2, "s-")):
+            rows = [r for r in doc["sizes"].values() if len(r["hidden"]) == layers]
+            rows.sort(key=lambda r: r["memory_bytes"])
+            ax.plot(
+                [r[xkey] for r in rows],
+                [1 - r["ssim"] for r in rows],
+                style,
+                label=f"NBRDF, {layers} hidden layer{'s' * (layers - 1)}",
+            )
+            for r in rows:
+                ax.annotate("x".join(map(str, r["hidden"])), (r[xkey], 1 - r["ssim"]), fontsize=6)
+        for m, r in doc.get("analytic", {}).items():
+            ax.plot(r[xkey], 1 - r["ssim"], "k^")
+            ax.annotate(m, (r[xkey], 1 - r["ssim"]), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("1 - mean SSIM (log)")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"Size sweep on {', '.join(doc.get('materials', []))}", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,105 @@
+"""``nbrdf bench-fit speed``: time per material of the paper's recipe and of the recommended
+recipe, run by the same code on the same training and held-out sets, and the time the
+recommended recipe needs to reach the paper recipe's final held-out loss.
+
+Honesty rules: the paper recipe runs its full 100 epochs unless ``--paper-epochs`` is given,
+in which case its time is extrapolated linearly to 100 epochs and the result says so
+(``paper_extrapolated``); its loss is then the loss after the epochs run (a conservative
+target: the real 100-epoch loss would be lower)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from training.fit.config import FitConfig, paper_config
+
+
+def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -> dict:
+    import torch
+
+    from training.fit.run import sets_for
+    from training.fit.sources import open_source
+    from training.fit.train import fit_sets
+
+    torch.set_num_threads(2)
+    doc = json.loads(out.read_text()) if out.is_file() else {"materials": {}}
+    for spec in sources:
+        src = open_source(spec)
+        t0 = time.perf_counter()
+        train, held = sets_for(src.brdf, FitConfig(seed=seed), src.spec)
+        data_s = time.perf_counter() - t0
+        paper = fit_sets(
+            [train],
+            [held],
+            paper_config(max_epochs=paper_epochs, seed=seed),
+            desc=f"{src.name} paper",
+        )
+        paper_s = paper.seconds * 100 / paper.epochs
+        ours = fit_sets([train], [held], FitConfig(seed=seed), desc=f"{src.name} ours")
+        target = paper.heldout_loss[0]
+        hit = next((h["seconds"] for h in ours.history if h["heldout"][0] <= target), None)
+        row = {
+            "data_seconds": round(data_s, 2),
+            "paper_seconds": round(paper_s, 2),
+            "paper_epochs_run": paper.epochs,
+            "paper_extrapolated": paper.epochs < 100,
+            "paper_heldout": target,
+            "paper_curve": [(h["seconds"], h["heldout"][0]) for h in paper.history],
+            "ours_seconds": round(ours.seconds, 2),
+            "ours_epochs": ours.epochs,
+            "ours_stopped": ours.stopped,
+            "ours_heldout": ours.heldout_loss[0],
+            "ours_curve": [(h["seconds"], h["heldout"][0]) for h in ours.history],
+            "ours_seconds_to_paper_loss": hit,
+            "speedup_full": round(paper_s / ours.seconds, 2),
+            "speedup_to_paper_loss": round(paper_s / hit, 2) if hit else None,
+        }
+        doc["materials"][src.name] = row
+        print(
+            f"{src.name:28s} paper {paper_s:7.1f}s loss {target:.5f} | ours {ours.seconds:6.1f}s "
+            f"loss {ours.heldout_loss[0]:.5f}, reaches paper loss at {hit} s",
+            flush=True,
+        )
+        rows = list(doc["materials"].values())
+        doc["summary"] = {
+            "median_paper_seconds": float(np.median([r["paper_seconds"] for r in rows])),
+            "median_ours_seconds": float(np.median([r["ours_seconds"] for r in rows])),
+            "median_speedup_full": float(np.median([r["speedup_full"] for r in rows])),
+            "ours_reaches_paper_loss_on": sum(
+                r["ours_seconds_to_paper_loss"] is not None for r in rows
+            ),
+            "n": len(rows),
+            "any_paper_extrapolated": any(r["paper_extrapolated"] for r in rows),
+            "threads": 2,
+        }
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(doc, indent=1))
+        chart(doc, out.with_suffix(".png"))
+    return doc
+
+
+def chart(doc: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for j, (name, r) in enumerate(sorted(doc["materials"].items())):
+        color = f"C{j}"
+        for key, style in (("paper_curve", ":"), ("ours_curve", "-")):
+            t, loss = zip(*r[key])
+            ax.plot(t, loss, style, color=color, label=f"{name} {key.split('_')[0]}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("seconds (2 CPU threads)")
+    ax.set_ylabel("held-out loss (Eq. 1)")
+    ax.set_title("Time to accuracy: paper recipe (dotted) vs recommended (solid)")
+    ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

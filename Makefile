@@ -37,6 +37,7 @@ test: install-dev lint
 	@if [ -d "$(SHARED)" ]; then $(BIN)/nbrdf data fetch --from "$(SHARED)"; fi
 	$(BIN)/nbrdf vectors --check
 	$(BIN)/python -m pytest -q --timeout=900
+	node --test web/tests/
 
 bench: install-dev data
 	$(BIN)/nbrdf bench

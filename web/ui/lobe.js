@@ -54,12 +54,12 @@ export function drawLobe(canvas, nb, thetaIDeg, log) {
   g.moveTo(cx - R, cy);
   g.lineTo(cx + R, cy);
   g.stroke();
-  // incident direction (towards the light): drawn on the -x side so the mirror lobe is at +x
+  // wi (towards the light) on the +x side; the mirror direction is at -x
   g.strokeStyle = "#d9a400";
   g.lineWidth = 2;
   g.beginPath();
   g.moveTo(cx, cy);
-  g.lineTo(cx - R * Math.sin(ti), cy - R * Math.cos(ti));
+  g.lineTo(cx + R * Math.sin(ti), cy - R * Math.cos(ti));
   g.stroke();
   const radius = (/** @type {number} */ f) => {
     if (!log) return f / peak;

@@ -1,0 +1,162 @@
+"""The explorer in headless Chromium against a real uvicorn: the map lists every material,
+opening one renders the sphere, the interpolation slider moves the image between its
+endpoints, deep links, compare against the server's render, saving; no console errors
+(checked by the ``open_page`` fixture). Screenshots in ``test-artifacts/web/``."""
+
+from __future__ import annotations
+
+import httpx
+import numpy as np
+from conftest import NARROW, WIDE
+from pixels import decode, read_canvas, webgl_render
+
+A, B = "blue-acrylic", "gold-metallic-paint"
+LERP_JS = """async ([a, b, t, size]) => {
+  const S = await import('/gl/sphere.js'); const api = await import('/api.js');
+  const P = await import('/gl/pack.js');
+  const c = document.createElement('canvas'); c.width = c.height = size;
+  const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant: 'texture'});
+  r.setMaterial(P.lerpWeights(await api.weights(a), await api.weights(b), t));
+  r.drawDirectional({lightTheta: 45, lightPhi: 0, exposure: 1});
+  const d = r.readPixels();
+  r.gl.getExtension('WEBGL_lose_context')?.loseContext();
+  let s = '';
+  for (let k = 0; k < d.length; k += 8192) s += String.fromCharCode(...d.subarray(k, k + 8192));
+  return btoa(s);
+}"""
+
+
+def rendered(page, selector: str, key_prefix: str, baked: bool = False) -> None:
+    """Wait until the canvas shows a draw of ``key_prefix`` (and, if asked, with baked weights)."""
+    cond = f"(c => c && (c.dataset.rendered || '').startsWith({key_prefix!r} + '#')"
+    cond += " && c.dataset.variant === 'baked')" if baked else ")"
+    page.wait_for_function(f"{cond}(document.querySelector({selector!r}))")
+
+
+def test_map_shows_every_material(open_page, server):
+    n = httpx.get(server + "/api/materials").json()["count"]
+    for viewport, tag in ((WIDE, "wide"), (NARROW, "narrow")):
+        p = open_page(viewport)
+        p.open("/")
+        assert p.page.locator("#map-view").is_visible()
+        p.page.wait_for_function(f"document.querySelector('#map-canvas').dataset.points === '{n}'")
+        assert p.page.locator("#map-count").inner_text() == f"{n} materials"
+        p.page.fill("#map-search", "gold")
+        hits = p.page.locator("#map-results button").all_inner_texts()
+        assert hits and all("gold" in h for h in hits)
+        p.page.locator("#map-canvas").hover(position={"x": 200, "y": 200})
+        p.screenshot(f"map-{tag}")
+
+
+def test_open_material_renders_sphere(open_page):
+    p = open_page()
+    p.open("/")
+    p.page.fill("#map-search", A)
+    p.page.locator("#map-results button", has_text=A).first.click()
+    rendered(p.page, "#sphere", A, baked=True)
+    assert p.page.evaluate("location.search") == f"?material={A}"
+    img = read_canvas(p.page, "#sphere").astype(float)
+    s = img.shape[0]
+    assert img[s // 2, s // 2].sum() > 30, "centre of the sphere is black"
+    assert img[2, 2].sum() == 0, "corner (outside the sphere) is not black"
+    # the lobe and slice plots are drawn
+    assert float(p.page.evaluate("document.querySelector('#lobe').dataset.peak")) > 0
+    # moving the light with the keyboard changes the image
+    p.page.focus("#sphere")
+    for _ in range(10):
+        p.page.keyboard.press("ArrowDown")
+    p.page.wait_for_function("document.querySelector('#light-theta').value === '65'")
+    p.page.wait_for_timeout(300)
+    moved = read_canvas(p.page, "#sphere").astype(float)
+    assert np.abs(moved - img).mean() > 1
+    p.screenshot("material-wide")
+    p.page.set_viewport_size(NARROW)
+    p.page.wait_for_timeout(200)
+    p.screenshot("material-narrow")
+
+
+def _weights_image(p, t: float) -> np.ndarray:
+    p.page.evaluate(
+        "t => { const s = document.querySelector('#interp-t'); s.value = String(t);"
+        " s.dispatchEvent(new Event('input')); }",
+        t,
+    )
+    rendered(p.page, "#interp-weights", f"{A}~{B}@{t}:weights")
+    return read_canvas(p.page, "#interp-weights").astype(float)
+
+
+def test_interpolation_slider_moves_between_endpoints(open_page, server):
+    p = open_page()
+    p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
+    size = p.page.evaluate("document.querySelector('#interp-weights').width")
+    end_a = webgl_render(p.page, A, size, "texture").astype(float)
+    end_b = webgl_render(p.page, B, size, "texture").astype(float)
+    at0, at1 = _weights_image(p, 0), _weights_image(p, 1)
+    assert np.abs(at0 - end_a).max() <= 1 and np.abs(at1 - end_b).max() <= 1
+    assert np.abs(end_a - end_b).mean() > 5
+    # direct weight interpolation is not smooth in image space far from the ends (that is what
+    # the latent space is for), but near each end the image is near that end's
+    near_a, mid, near_b = (_weights_image(p, t) for t in (0.02, 0.5, 0.98))
+    dist = lambda x, y: np.abs(x - y).mean()  # noqa: E731
+    assert dist(near_a, end_a) < dist(near_a, end_b)
+    assert dist(near_b, end_b) < dist(near_b, end_a)
+    assert dist(mid, end_a) > 1 and dist(mid, end_b) > 1
+    # and t = 0.5 shows exactly (1 - t) A + t B, rendered independently
+    want = p.page.evaluate(LERP_JS, [A, B, 0.5, size])
+    assert np.abs(mid - decode(want, size)).max() <= 1
+    # keyboard: End moves t to 1
+    p.page.focus("#interp-t")
+    p.page.keyboard.press("End")
+    rendered(p.page, "#interp-weights", f"{A}~{B}@1:weights")
+    assert "t=1" in p.page.evaluate("location.search")
+    p.page.wait_for_function("document.querySelectorAll('#interp-strip canvas').length === 7")
+    bundle = httpx.get(server + "/api/health").json()["loaded"].get("bundle")
+    if bundle:
+        rendered(p.page, "#interp-latent", f"{A}~{B}@1")
+    else:  # latent interpolation needs the autoencoder bundle: the page says so
+        assert "latent interpolation unavailable" in p.page.inner_text("#interp-latent-note")
+    p.screenshot("interpolate-wide")
+
+
+def test_deep_links(open_page):
+    p = open_page()
+    p.open(f"/?material={B}", map_ready=False)
+    assert p.page.locator("#material-view").is_visible()
+    assert p.page.inner_text("#material-title") == B
+    rendered(p.page, "#sphere", B)
+    p.open(f"/?a={A}&b={B}&t=0.3", map_ready=False)
+    assert p.page.locator("#interp-view").is_visible()
+    assert p.page.input_value("#interp-t") == "0.3"
+    assert p.page.inner_text("#interp-t-out") == "0.30"
+    rendered(p.page, "#interp-weights", f"{A}~{B}@0.3:weights")
+    # an unknown material: the error is shown in the page, nothing crashes
+    p.page.goto(p.server + "/?material=no-such-material", wait_until="commit")
+    p.page.wait_for_function("document.body.dataset.ready === '1'")
+    assert "no-such-material" in p.page.inner_text("#material-note")
+    # Chromium itself logs the 404 of the weights request; nothing else may be logged
+    p.errors[:] = [e for e in p.errors if "404 (Not Found)" not in e]
+
+
+def test_compare_with_server_render(open_page):
+    p = open_page()
+    p.open(f"/?view=compare&material={A}", map_ready=False)
+    p.page.wait_for_function(f"document.querySelector('#cmp-view').dataset.compared === '{A}'")
+    mean = float(p.page.evaluate("document.querySelector('#cmp-diff').dataset.mean"))
+    worst = float(p.page.evaluate("document.querySelector('#cmp-diff').dataset.max"))
+    assert mean <= 0.25 and worst <= 3, (mean, worst)
+    p.screenshot("compare-wide")
+
+
+def test_save_to_library_appears_in_map(open_page, server):
+    p = open_page()
+    p.open(f"/?material={A}")
+    rendered(p.page, "#sphere", A)
+    n = httpx.get(server + "/api/materials").json()["count"]
+    p.page.fill("#save-name", "my-blue-copy")
+    p.page.click("#save-form button")
+    p.page.wait_for_function("document.querySelector('#save-note').className.includes('ok')")
+    names = [m["name"] for m in httpx.get(server + "/api/materials").json()["materials"]]
+    assert "my-blue-copy" in names and len(names) == n + 1
+    p.page.click("#copy-glsl")
+    snippet = p.page.input_value("#glsl-snippet")
+    assert "nbrdf_fr" in snippet and "uniform NBRDFWeights" not in snippet

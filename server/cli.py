@@ -1,4 +1,5 @@
-"""``nbrdf serve``: registered into the ``nbrdf`` CLI through the ``nbrdf.commands`` entry point."""
+"""``nbrdf serve`` and ``nbrdf bench-server``: registered into the ``nbrdf`` CLI through the
+``nbrdf.commands`` entry point (so ``training`` never imports ``server``)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--host", default="127.0.0.1")
     p.add_argument("--port", type=int, default=8000)
     p.add_argument("--log-level", default="info")
+    p.add_argument(
+        "--access-log", action="store_true", help="uvicorn's access log as well as the JSON one"
+    )
     p.set_defaults(func=cmd_serve)
+    b = sub.add_parser("bench-server", help="server load test and render benchmarks (JSON + PNG)")
+    add_bench_arguments(b)
+    b.set_defaults(func=cmd_bench)
+
+
+def add_bench_arguments(ap: argparse.ArgumentParser) -> None:
+    from pathlib import Path
+
+    ap.add_argument("--clients", type=int, default=8)
+    ap.add_argument("--duration", type=float, default=30.0, help="mixed load test, seconds")
+    ap.add_argument("--render-duration", type=float, default=30.0, help="render256, seconds")
+    ap.add_argument("--decode-requests", type=int, default=300)
+    ap.add_argument("--ratio-repeats", type=int, default=40)
+    ap.add_argument("--out", type=Path, default=Path("benchmarks/results/server_bench.json"))
 
 
 def cmd_serve(args) -> int:
@@ -22,5 +40,13 @@ def cmd_serve(args) -> int:
         host=args.host,
         port=args.port,
         log_level=args.log_level,
+        access_log=args.access_log,
+        timeout_graceful_shutdown=30,
     )
     return 0
+
+
+def cmd_bench(args) -> int:
+    from server.bench import run
+
+    return run(args)

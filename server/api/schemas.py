@@ -146,4 +146,4 @@ class RenderIn(Strict):
 
 class ImportanceIn(Strict):
     latent: Latent
-    model: Literal["phong", "ggx"] = "ggx"
+    model: Literal["phong", "ggx"] = "phong"

@@ -139,4 +139,8 @@ class Catalog:
         if e.latent is not None:
             return e.latent
         bundle = self.require_bundle()
-        return np.asarray(bundle.encode(self.weights(name).flat()[None])[0], dtype=np.float32)
+        try:
+            z = bundle.encode(self.weights(name).flat()[None])[0]
+        except ValueError as e:
+            raise Invalid(f"material {name!r} cannot be encoded by the autoencoder: {e}") from None
+        return np.asarray(z, dtype=np.float32)

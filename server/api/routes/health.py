@@ -40,6 +40,7 @@ def health(request: Request) -> dict:
             "gl_renderer": renders.renderer.renderer_name if renders.available else None,
             "gl_error": renders.error,
             "importance_sampling": s.importance.available,
+            "importance_sampling_files": s.importance.files(),
             "importance_sampling_error": s.importance.error,
         },
         "render_cache": {

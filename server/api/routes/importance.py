@@ -1,4 +1,5 @@
-"""Importance-sampling parameters (issue 5 section 5 schema), as JSON or a file download."""
+"""Importance-sampling parameters in the documented schema (``training.importance.schema``),
+as JSON or, with ``download=true``, a file download."""
 
 from __future__ import annotations
 
@@ -24,18 +25,22 @@ def material_parameters(
     name: str,
     catalog: CatalogDep,
     importance: ImportanceDep,
-    model: Literal["phong", "ggx"] = "ggx",
+    model: Literal["phong", "ggx"] = "phong",
     download: bool = False,
 ) -> JSONResponse:
-    catalog.entry(name)  # 404 / 422 first
-    doc = importance.parameters(model, name=name, latent=catalog.latent(name))
-    return _reply(doc, f"{name}.{model}.is.json", download)
+    """Fitted parameters for bundle/library materials; predicted from the latent otherwise."""
+    e = catalog.entry(name)  # 404 / 422 first
+    known = catalog.bundle is not None and name in catalog.bundle.names()
+    ref = name if known and not e.saved else catalog.latent(name)
+    doc = importance.parameters(model, ref)
+    return _reply(doc, f"{name}.{model}.sampling.json", download)
 
 
 @router.post("/importance-sampling")
 def latent_parameters(
     body: ImportanceIn, catalog: CatalogDep, importance: ImportanceDep, download: bool = False
 ) -> JSONResponse:
+    """Parameters predicted from a latent (flags when it is out of distribution)."""
     z = check_latent(catalog.require_bundle(), body.latent)
-    doc = importance.parameters(body.model, latent=z)
-    return _reply(doc, f"latent.{body.model}.is.json", download)
+    doc = importance.parameters(body.model, z)
+    return _reply(doc, f"latent.{body.model}.sampling.json", download)

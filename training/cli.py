@@ -19,6 +19,7 @@ COMMAND_MODULES = [
     "training.commands.autoencoder",
     "training.commands.fit",
     "training.commands.importance",
+    "training.commands.stability",
 ]
 
 

@@ -204,3 +204,37 @@ def test_default_decoder_size_is_about_105_nbrdfs():
 def test_tonemap_clamps_low_values():
     t = tonemap_gamma(torch.tensor([0.0, -1.0, 1.0]))
     assert torch.allclose(t[:2], torch.tensor(1e-12) ** (1 / 2.2)) and t[2] == 1
+
+
+def test_canonical_form_preserves_function_and_removes_permutations():
+    from training.autoencoder.canonical import canonicalise, fit_reference
+
+    nets = [random_weights(s) for s in range(4)]
+    flats = np.stack([w.flat() for w in nets])
+    ref = fit_reference(flats)
+    canon = canonicalise(flats, ref)
+    x = np.random.default_rng(3).uniform(-0.5, 0.5, (200, 6)).astype(np.float32)
+    for w, c in zip(nets, canon):
+        np.testing.assert_allclose(
+            NetworkWeights.from_flat(c).raw(x), w.raw(x), rtol=1e-4, atol=1e-5
+        )
+    # a hidden-unit permutation and positive rescaling of a network: same canonical form
+    (w1, b1), (w2, b2), (w3, b3) = nets[0].layers
+    p, q = np.random.default_rng(4).permutation(21), np.random.default_rng(5).permutation(21)
+    s = np.random.default_rng(6).uniform(0.5, 2.0, 21).astype(np.float32)
+    shuffled = NetworkWeights(
+        [(w1[p] * s[:, None], b1[p] * s), (w2[q][:, p] / s[None, :], b2[q]), (w3[:, q], b3)]
+    )
+    np.testing.assert_allclose(canonicalise(shuffled.flat(), ref), canon[0], rtol=1e-4, atol=1e-5)
+
+
+def test_loss_renderer_matches_the_evaluation_protocol_renderer():
+    """The AE's float32 sphere render equals the fitting issue's evaluation render (float64,
+    ``training.evaluate.protocol``) of the same NBRDF under the same 45 degree light."""
+    from training.evaluate.protocol import ProtocolConfig, render_views
+
+    w = random_weights(7)
+    cfg = ProtocolConfig(size=24, light_thetas_deg=(45.0,), environment=False)
+    ref = render_views(w, cfg)["dir_45"]
+    got = SphereRenderer(24).render_numpy(w.flat()[None])[0]
+    np.testing.assert_allclose(got, ref, rtol=2e-4, atol=1e-6 * ref.max())

@@ -124,7 +124,7 @@ class Bundle:
 
     def encode(self, flat: np.ndarray) -> np.ndarray:
         """(K, 675) flat weights -> (K, 32) float32 latents."""
-        import torch
+        from training.autoencoder.train import encode_numpy
 
         x = np.asarray(flat, dtype=np.float32)
         if x.ndim == 1:
@@ -134,8 +134,7 @@ class Bundle:
             raise ValueError(f"flat weights must have shape (K, {n}), got {x.shape}")
         if not np.all(np.isfinite(x)):
             raise ValueError("flat weights contain NaN or Inf")
-        with torch.no_grad():
-            return self.model.encode(torch.from_numpy(x)).numpy().astype(np.float32)
+        return encode_numpy(self.model, x).astype(np.float32)
 
     def decode_weights(
         self, latent: np.ndarray, name: str = "", source: str = ""

@@ -18,6 +18,9 @@ class AEConfig:
     107 NBRDFs; the paper's decoder is about 105 NBRDFs)"""
     nbrdf_hidden: tuple[int, ...] = (21, 21)
     """hidden widths of the encoded NBRDFs (675 weights for (21, 21))"""
+    canonical: bool = True
+    """bring input weights to the function-preserving canonical form first (hidden-unit scale
+    and order, ``training.autoencoder.canonical``); False = raw weights as in the paper"""
     loss: str = "image"
     """'image': MSE of gamma-tonemapped sphere renders (the paper); 'weights': MSE of the
     standardised weights (the baseline the paper reports as failing)"""
@@ -27,11 +30,11 @@ class AEConfig:
     """directional light inclination for the image loss (paper: 45 degrees, non-frontal)"""
     extra_light_phis_deg: tuple[float, ...] = ()
     """additional light azimuths (same inclination) rendered in the loss; empty = paper"""
-    epochs: int = 1500
+    epochs: int = 600
     """passes over the augmented training set"""
     batch_size: int = 60
     """materials per optimisation step"""
-    lr: float = 1e-3
+    lr: float = 2e-3
     """Adam learning rate (cosine-decayed to lr * lr_final_ratio)"""
     lr_final_ratio: float = 0.02
     """final learning rate as a fraction of ``lr``"""
@@ -39,6 +42,10 @@ class AEConfig:
     """AdamW weight decay"""
     input_noise: float = 0.02
     """std of Gaussian noise added to the standardised encoder input (denoising, regulariser)"""
+    mixup: float = 0.0
+    """fraction of each batch replaced by blends (1 - u) w_i + u w_j, u ~ U(0, 1), of two
+    training networks (in canonical form, where blends are meaningful), with targets rendered
+    from the blend itself; blends brighter than 1.5 x their brighter parent are dropped"""
     grad_clip: float = 1.0
     """gradient-norm clip"""
     permutations: bool = True

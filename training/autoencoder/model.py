@@ -2,6 +2,8 @@
 
 Input: (K, 675) flat NBRDF weights in the documented order (``training.model``). The encoder
 standardises them with the training set's per-weight mean and std, then MLP -> (K, 32) latent.
+With ``canonical`` the (numpy) callers first bring weights to the canonical form of
+``training.autoencoder.canonical`` relative to the stored ``reference`` network.
 The decoder maps a latent to standardised weights and un-standardises them, so an untrained
 decoder already outputs the mean network. Activations: SiLU.
 """
@@ -41,6 +43,9 @@ class NBRDFAutoencoder(nn.Module):
         self.decoder = mlp([latent_dim, *decoder_hidden, n_params])
         self.register_buffer("mean", torch.zeros(n_params))
         self.register_buffer("std", torch.ones(n_params))
+        self.register_buffer("reference", torch.zeros(n_params))
+        self.canonical = False
+        """encode_numpy / Bundle.encode canonicalise inputs w.r.t. ``reference`` first"""
 
     def set_normalisation(self, flat: Tensor) -> None:
         """Per-weight mean/std from (K, P) training weights (std floored at 1e-3)."""

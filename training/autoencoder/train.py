@@ -17,8 +17,9 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from training.autoencoder.canonical import canonicalise, fit_reference
 from training.autoencoder.config import AEConfig
-from training.autoencoder.data import AEData
+from training.autoencoder.data import PERMUTATIONS, AEData, permute_flat
 from training.autoencoder.metrics import LitPixelLoss
 from training.autoencoder.model import NBRDFAutoencoder
 
@@ -26,9 +27,11 @@ from training.autoencoder.model import NBRDFAutoencoder
 def build_model(cfg: AEConfig) -> NBRDFAutoencoder:
     from training.model import n_weights
 
-    return NBRDFAutoencoder(
+    model = NBRDFAutoencoder(
         n_weights(cfg.nbrdf_hidden), cfg.latent_dim, cfg.encoder_hidden, cfg.decoder_hidden
     )
+    model.canonical = bool(cfg.canonical)
+    return model
 
 
 def save_model(model: NBRDFAutoencoder, cfg: AEConfig, path: Path) -> None:
@@ -42,9 +45,13 @@ def load_model(path: Path) -> tuple[NBRDFAutoencoder, AEConfig]:
     """Read what ``save_model`` wrote; ValueError naming the file if it is not a checkpoint."""
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
-        cfg = AEConfig.from_dict(blob["config"])
+        conf = dict(blob["config"])
+        conf.setdefault("canonical", False)  # checkpoints from before the canonical form
+        cfg = AEConfig.from_dict(conf)
         model = build_model(cfg)
-        model.load_state_dict(blob["state_dict"])
+        state = dict(blob["state_dict"])
+        state.setdefault("reference", torch.zeros_like(model.reference))
+        model.load_state_dict(state)
     except Exception as e:  # torch.load raises many kinds (pickle, zip, runtime)
         raise ValueError(f"{path}: not a readable autoencoder checkpoint ({e})") from e
     model.eval()
@@ -67,8 +74,14 @@ class Trainer:
         torch.set_num_threads(cfg.threads)
         torch.manual_seed(cfg.seed)
         self.train_names = data.train_names(cfg.extra_data)
-        self.x = torch.from_numpy(data.augmented(self.train_names, cfg.permutations))
-        self.x_test = torch.from_numpy(data.stack(data.split["test"]))
+        base, test = data.stack(self.train_names), data.stack(data.split["test"])
+        reference = np.zeros(base.shape[1], np.float32)
+        if cfg.canonical:
+            reference = fit_reference(data.stack(data.split["train"]))
+            base, test = canonicalise(base, reference), canonicalise(test, reference)
+        perms = PERMUTATIONS if cfg.permutations else PERMUTATIONS[:1]
+        self.x = torch.from_numpy(np.concatenate([permute_flat(base, p) for p in perms], 0))
+        self.x_test = torch.from_numpy(test)
         self.loss_fn = LitPixelLoss(
             cfg.render_size,
             cfg.light_theta_deg,
@@ -80,6 +93,7 @@ class Trainer:
             self.target_test = self.loss_fn.images(self.x_test)
         self.model = build_model(cfg)
         self.model.set_normalisation(self.x)
+        self.model.reference.copy_(torch.from_numpy(reference))
         self.opt = torch.optim.AdamW(
             self.model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay
         )
@@ -129,8 +143,22 @@ class Trainer:
         if self.cfg.loss == "weights":
             pred = self.model.decode_standardised(self.model.encode(x, noise))
             return ((pred - self.model.standardise(x)) ** 2).mean()
+        target = self.target[idx]
+        m = int(round(self.cfg.mixup * len(idx)))
+        if m > 0:
+            j = torch.randint(0, len(self.x), (m,))
+            u = torch.rand(m, 1)
+            blend = (1 - u) * x[:m] + u * self.x[j]
+            with torch.no_grad():
+                blend_target = self.loss_fn.images(blend)
+                # keep blends no brighter than 1.5 x the brighter parent (some blow up)
+                peak = torch.maximum(target[:m].amax((1, 2)), self.target[j].amax((1, 2)))
+                ok = blend_target.amax((1, 2)) <= 1.5 * peak
+            blend = torch.where(ok[:, None], blend, x[:m])
+            blend_target = torch.where(ok[:, None, None], blend_target, target[:m])
+            x, target = torch.cat([blend, x[m:]]), torch.cat([blend_target, target[m:]])
         pred = self.model.decode(self.model.encode(x, noise))
-        return self.loss_fn.loss(self.loss_fn.images(pred), self.target[idx])
+        return self.loss_fn.loss(self.loss_fn.images(pred), target)
 
     @torch.no_grad()
     def image_loss(self, x: torch.Tensor, target: torch.Tensor) -> float:
@@ -201,6 +229,10 @@ class Trainer:
 
 
 def encode_numpy(model: NBRDFAutoencoder, flat: np.ndarray) -> np.ndarray:
+    """(K, 675) raw weights -> (K, latent), canonicalised first when the model says so."""
+    flat = np.asarray(flat, np.float32)
+    if model.canonical:
+        flat = canonicalise(flat.reshape(-1, flat.shape[-1]), model.reference.numpy())
     with torch.no_grad():
         return model.encode(torch.as_tensor(np.asarray(flat, np.float32))).numpy()
 

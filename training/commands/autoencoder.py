@@ -23,6 +23,9 @@ def _add_train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=None)
     p.add_argument("--lr", type=float, default=None)
     p.add_argument("--batch-size", type=int, default=None)
+    p.add_argument("--input-noise", type=float, default=None)
+    p.add_argument("--mixup", type=float, default=None, help="fraction of blended networks")
+    p.add_argument("--raw-weights", action="store_true", help="no canonical form (paper)")
     p.add_argument("--loss", choices=("image", "weights"), default=None)
     p.add_argument("--extra-data", action="store_true", help="also train on RGL + Nielsen")
     p.add_argument("--seed", type=int, default=None)
@@ -47,6 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--weights-model", type=Path, default=None, help="AE trained on weights")
     e.add_argument("--extra-model", type=Path, default=None, help="AE trained with RGL+Nielsen")
     e.add_argument("--no-pca", action="store_true")
+    e.add_argument(
+        "--train-report",
+        type=Path,
+        default=DEFAULT_RUN / "report.json",
+        help="train-ae report to include (time, loss curves)",
+    )
     e.add_argument("--data-dir", type=Path, default=None)
     e.add_argument("--results", type=Path, default=RESULTS)
     e.set_defaults(func=cmd_bench)
@@ -75,11 +84,12 @@ def _config(args):
     from training.autoencoder.config import AEConfig
 
     cfg = AEConfig()
-    for key in ("epochs", "lr", "batch_size", "loss", "seed"):
+    for key in ("epochs", "lr", "batch_size", "loss", "seed", "input_noise", "mixup"):
         val = getattr(args, key, None)
         if val is not None:
             setattr(cfg, key, val)
     cfg.extra_data = bool(args.extra_data)
+    cfg.canonical = not args.raw_weights
     return cfg
 
 
@@ -169,6 +179,22 @@ def cmd_bench(args) -> int:
     results["command"] = _command_line()
     results["models"] = {k: str(v) for k, v in models.items()}
     args.results.mkdir(parents=True, exist_ok=True)
+    reports = {"ae_image_loss": args.train_report}
+    if args.weights_model:
+        reports["ae_weight_loss"] = Path(args.weights_model).parent / "report.json"
+    runs = {k: json.loads(p.read_text()) for k, p in reports.items() if Path(p).is_file()}
+    results["training"] = {
+        k: {
+            "train_seconds": r["train_seconds"],
+            "epochs": r["config"]["epochs"],
+            "parameters": r["parameters"],
+            "n_train_samples": r["n_train_samples"],
+            "final": r["final"],
+        }
+        for k, r in runs.items()
+    }
+    if runs:
+        _plot_training(runs, args.results / "ae_training.png")
     (args.results / "ae_table2.json").write_text(json.dumps(results, indent=1) + "\n")
     plot_comparison(ref, renders, results["materials"], args.results / "ae_table2.png")
     print("| method (test split, 20 MERL) | MAE | RMSE | SSIM |\n|---|---|---|---|")
@@ -181,6 +207,27 @@ def cmd_bench(args) -> int:
             )
     print(f"wrote {args.results / 'ae_table2.json'} and ae_table2.png")
     return 0
+
+
+def _plot_training(runs: dict, path: Path) -> None:
+    """Loss curves (train and test image loss vs epoch) of the train-ae reports."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for label, rep in runs.items():
+        h = [r for r in rep["history"] if "test_image_loss" in r]
+        ep = [r["epoch"] for r in h]
+        ax.semilogy(ep, [r["train_image_loss"] for r in h], "-", label=f"{label}: train")
+        ax.semilogy(ep, [r["test_image_loss"] for r in h], "--", label=f"{label}: test")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("image loss (MSE of gamma-tonemapped renders)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def cmd_interp(args) -> int:

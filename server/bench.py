@@ -2,7 +2,8 @@
 uvicorn on 127.0.0.1, written to ``benchmarks/results/server_bench.json`` + ``.png``.
 
 Scenarios (render cache OFF in the server under test):
-  decode      one client, sequential POST /api/decode (goal p50 <= 5 ms)
+  decode      one client, sequential POST /api/decode, with and without the Monte Carlo
+              energy check of the flags (goal p50 <= 5 ms)
   render256   8 concurrent clients, GET /api/render size 256, random material and light
               (goal p50 <= 30 ms, p99 <= 100 ms)
   mixed       8 concurrent clients for ``--duration`` s: materials, weights, 64 px thumbnails,
@@ -212,14 +213,20 @@ def run(args) -> int:
         if lat is not None:
             zs = [np.array(lat) + 0.05 * i for i in range(16)]
             body = [{"latent": [float(v) for v in z]} for z in zs]
-            result["decode"] = load(srv.url, lambda r: ("POST /api/decode", "POST", "/api/decode",
-                                    r.choice(body)), 1, 120, args.decode_requests)  # fmt: skip
+            result["decode"] = {}
+            for key, path in (("POST /api/decode", "/api/decode"),
+                              ("POST /api/decode?physical_check=false",
+                               "/api/decode?physical_check=false")):  # fmt: skip
+                one = load(srv.url, lambda r, k=key, p=path: (k, "POST", p, r.choice(body)),
+                           1, 120, args.decode_requests)  # fmt: skip
+                result["decode"][key] = one[key]
         steps.update()
 
         def render(r):
             q = f"material={r.choice(names)}&size=256&light_theta={r.uniform(0, 80):.2f}"
             return "GET /api/render 256", "GET", f"/api/render?{q}", None
 
+        httpx.get(srv.url + f"/api/render?material={names[0]}&size=256", timeout=120)  # warm
         result["render256"] = load(srv.url, render, args.clients, args.render_duration)
         steps.update()
 

@@ -65,6 +65,7 @@ async def lifespan(app: FastAPI):
     catalog = Catalog(_load_library(settings), bundle, store)
     cache = settings.render_cache_items if settings.render_cache else 0
     renders = RenderService(cache_items=cache, enabled=settings.gl)
+    renders.warm()
     app.state.store = store
     app.state.catalog = catalog
     app.state.latent = LatentService(catalog)

@@ -64,6 +64,17 @@ class RenderService:
         self.hits = 0
         self.misses = 0
 
+    def warm(self, hidden: tuple[int, ...] = (21, 21)) -> None:
+        """Compile the NBRDF and GGX programs now (llvmpipe takes seconds the first time; with
+        ``MESA_SHADER_CACHE_DIR`` later starts read the compiled shaders from disk)."""
+        if self.renderer is None:
+            return
+        widths = (6, *hidden, 3)
+        n = sum(a * b + b for a, b in zip(widths[:-1], widths[1:]))
+        w = NetworkWeights.from_flat(np.zeros(n, dtype=np.float32), hidden=hidden)
+        self._run(self.renderer.render_nbrdf, w, RenderParams(size=8))
+        self._run(self.renderer.render_ggx, GGXParams(), RenderParams(size=8))
+
     @property
     def available(self) -> bool:
         return self.renderer is not None

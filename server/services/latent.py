@@ -48,8 +48,18 @@ class LatentService:
     def bundle(self):
         return self.catalog.require_bundle()
 
-    def flags(self, latents: np.ndarray) -> list[dict]:
-        return [_plain(f) for f in self.bundle.flags(latents)]
+    def flags(self, latents: np.ndarray, physical: bool = True) -> list[dict]:
+        """``Bundle.flags`` per latent; ``physical=False`` skips the Monte Carlo energy check
+        (``non_physical`` is then None) and keeps the Mahalanobis out-of-distribution test."""
+        if physical:
+            return [_plain(f) for f in self.bundle.flags(latents)]
+        maha = np.asarray(self.bundle.mahalanobis(latents), dtype=np.float64)
+        limit = float(getattr(self.bundle, "ood_threshold", np.inf))
+        return [
+            {"out_of_distribution": bool(m > limit), "mahalanobis": float(m),
+             "non_physical": None, "clamped": False, "physical_check": "skipped"}
+            for m in maha
+        ]  # fmt: skip
 
     def decode(self, latents: np.ndarray, names: list[str] | None = None) -> list[NetworkWeights]:
         """(K, latent_dim) -> K NetworkWeights (decoder output, documented flat order)."""

@@ -20,9 +20,9 @@ def data_dir_or_skip() -> Path:
     return d
 
 
-@pytest.fixture(scope="session", autouse=True)
-def _mesa_cache(tmp_path_factory):
-    os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(tmp_path_factory.mktemp("mesa")))
+# llvmpipe compiles the NBRDF shader in seconds: keep its disk cache (gitignored) as the
+# Makefile does, so only the first run pays (the live servers inherit it).
+os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(REPO / ".mesa_cache"))
 
 
 def make_settings(tmp: Path, **kw):

@@ -132,3 +132,15 @@ def test_render_from_latent_equals_render_of_decoded_weights(client, need_bundle
     b = client.post("/api/render", json={"weights": doc, "size": 24, "format": "npy"})
     assert a.status_code == b.status_code == 200
     assert a.content == b.content
+
+
+def test_decode_without_the_physical_check(client, need_bundle):
+    mean, _ = need_bundle.latent_distribution()
+    for z, ood in ((need_bundle.material("chrome").latent, False), (mean + 50.0, True)):
+        r = client.post("/api/decode?physical_check=false", json={"latent": z.tolist()})
+        assert r.status_code == 200
+        flags = r.json()["flags"]
+        assert flags["non_physical"] is None and flags["physical_check"] == "skipped"
+        assert flags["out_of_distribution"] is ood
+        full = client.post("/api/decode", json={"latent": z.tolist()}).json()["flags"]
+        assert flags["mahalanobis"] == pytest.approx(full["mahalanobis"])

@@ -22,11 +22,14 @@ router = APIRouter(tags=["latent space"])
 
 
 @router.post("/decode")
-def decode(body: DecodeIn, latent: LatentDep) -> DecodeOut:
-    """Latent (32 numbers) -> a .nbrdf.json document and flags (out of distribution, clamped)."""
+def decode(body: DecodeIn, latent: LatentDep, physical_check: bool = True) -> DecodeOut:
+    """Latent (32 numbers) -> a .nbrdf.json document and flags (out of distribution,
+    non-physical, clamped). ``physical_check=false`` skips the Monte Carlo energy check (the
+    slow part; ``non_physical`` is then null) for interactive use."""
     z = check_latent(latent.bundle, body.latent)[None]
     w = latent.decode(z)[0]
-    return DecodeOut(nbrdf=nbrdf_json.to_document(w), flags=latent.flags(z)[0])
+    flags = latent.flags(z, physical=physical_check)[0]
+    return DecodeOut(nbrdf=nbrdf_json.to_document(w), flags=flags)
 
 
 @router.post("/interpolate")

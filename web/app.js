@@ -41,7 +41,7 @@ function showView(name) {
 function syncUrl() {
   const q = new URLSearchParams();
   if (app.view === "material" && app.material?.name) q.set("material", app.material.name);
-  if (app.view === "compare" && app.compare?.name) { q.set("view", "compare"); q.set("material", app.compare.name); }
+  if (app.view === "compare" && app.compare.name) { q.set("view", "compare"); q.set("material", app.compare.name); }
   if (app.view === "interpolate") {
     const { a, b } = app.interp.names;
     if (a && b) { q.set("a", a); q.set("b", b); q.set("t", String(app.interp.t)); }
@@ -143,11 +143,15 @@ async function main() {
   app.map = new MapView($("map-view"), { onOpen: openMaterial, onMethod: (m) => loadMap(m).catch((e) => showError(e, "map")) });
   try {
     app.material = new MaterialView(mlp, { onChange: syncUrl, features: app.features });
-    app.interp = new InterpolateView(mlp, { features: app.features, onChange: syncUrl, onOpen: (nb, name) => { showView("material"); app.material.show(nb, name); } });
-    app.compare = new CompareView(mlp, app.features);
   } catch (e) {
     showError(e, "starting WebGL2");
   }
+  // the other views create their WebGL contexts when first shown
+  let interp = null, compare = null;
+  Object.defineProperty(app, "interp", {
+    get: () => (interp ??= new InterpolateView(mlp, { features: app.features, onChange: syncUrl, onOpen: (nb, name) => { showView("material"); app.material.show(nb, name); } })),
+  });
+  Object.defineProperty(app, "compare", { get: () => (compare ??= new CompareView(mlp, app.features)) });
   $("tab-map").addEventListener("click", () => { showView("map"); syncUrl(); });
   $("tab-material").addEventListener("click", () => { showView("material"); if (!app.material.name && app.materials?.length) openMaterial(app.materials[0].name); syncUrl(); });
   $("tab-interpolate").addEventListener("click", () => {

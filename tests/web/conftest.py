@@ -109,6 +109,7 @@ class Page:
     def __init__(self, browser, server: str, viewport: dict):
         self.server = server
         self.page = browser.new_page(viewport=viewport)
+        self.page.set_default_timeout(60_000)  # the machine may be busy: SwiftShader is CPU
         self.errors: list[str] = []
         self.page.on("console", lambda m: m.type == "error" and self.errors.append(m.text))
         self.page.on("pageerror", lambda e: self.errors.append(f"pageerror: {e}"))

@@ -76,12 +76,19 @@ def test_open_material_renders_sphere(open_page):
 
 
 def _weights_image(p, t: float) -> np.ndarray:
+    """Move the slider to t; wait for the new full-resolution image (not the preview)."""
+    before = p.page.evaluate("document.querySelector('#interp-weights').dataset.rendered")
     p.page.evaluate(
         "t => { const s = document.querySelector('#interp-t'); s.value = String(t);"
         " s.dispatchEvent(new Event('input')); }",
         t,
     )
-    rendered(p.page, "#interp-weights", f"{A}~{B}@{t}:weights")
+    key = f"{A}~{B}@{t}:weights#"
+    p.page.wait_for_function(
+        "([key, before]) => { const r = document.querySelector('#interp-weights').dataset.rendered;"
+        " return r !== before && r.startsWith(key); }",
+        arg=[key, before],
+    )
     return read_canvas(p.page, "#interp-weights").astype(float)
 
 

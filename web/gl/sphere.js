@@ -157,6 +157,8 @@ export class SphereRenderer {
     this.vao = this.gl.createVertexArray();
     /** the variant of the last draw */
     this.lastVariant = "";
+    /** @type {{fbo: WebGLFramebuffer, size: number} | null} */
+    this.preview = null;
   }
 
   get size() {
@@ -260,16 +262,43 @@ export class SphereRenderer {
     return prog;
   }
 
-  /** Draw the directional-light image into the canvas. @param {View} view */
-  drawDirectional(view) {
+  /**
+   * Draw the directional-light image into the canvas; `scale` < 1 renders that fraction of the
+   * resolution into an offscreen target and stretches it over the canvas (a quick preview).
+   * @param {View} view @param {number} [scale]
+   */
+  drawDirectional(view, scale = 1) {
     const gl = this.gl;
     const prog = this._begin(DIRECTIONAL_FS);
+    const size = scale < 1 ? Math.max(16, Math.round(this.size * scale)) : this.size;
+    gl.uniform1f(gl.getUniformLocation(prog, "u_size"), size);
     gl.uniform3fv(gl.getUniformLocation(prog, "u_light"), lightDirection(view.lightTheta, view.lightPhi));
     gl.uniform1f(gl.getUniformLocation(prog, "u_exposure"), view.exposure);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    gl.viewport(0, 0, this.size, this.size);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, size < this.size ? this._previewTarget(size) : null);
+    gl.viewport(0, 0, size, size);
     gl.disable(gl.BLEND);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
+    if (size < this.size) {
+      gl.bindFramebuffer(gl.READ_FRAMEBUFFER, this._previewTarget(size));
+      gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
+      gl.blitFramebuffer(0, 0, size, size, 0, 0, this.size, this.size, gl.COLOR_BUFFER_BIT, gl.LINEAR);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    }
+  }
+
+  /** An RGBA8 framebuffer of `size` pixels for previews. @param {number} size */
+  _previewTarget(size) {
+    const gl = this.gl;
+    if (this.preview?.size === size) return this.preview.fbo;
+    const tex = gl.createTexture();
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA8, size, size);
+    const fbo = /** @type {WebGLFramebuffer} */ (gl.createFramebuffer());
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    this.preview = { fbo, size };
+    return fbo;
   }
 
   resetEnvironment() {

@@ -71,7 +71,7 @@ export class InterpolateView {
     $("interp-t-out").textContent = this.t.toFixed(2);
     if (!this.a || !this.b) return;
     const { a, b } = this.names;
-    this.weightView.setMaterial(lerpWeights(this.a, this.b, this.t), `${a}~${b}@${this.t}:weights`);
+    this.weightView.setMaterial(lerpWeights(this.a, this.b, this.t), `${a}~${b}@${this.t}:weights`, { preview: true });
     this.shown.weights = this.t;
     this.opts.onChange();
     this._latent(a, b, this.t);
@@ -84,7 +84,7 @@ export class InterpolateView {
       if (!this.opts.features.bundle) throw new Error(this.opts.features.why);
       const out = await api.interpolate(a, b, t, "latent");
       if (seq !== this.seq) return;
-      this.latentView.setMaterial(out.nbrdf[0], `${a}~${b}@${t}`);
+      this.latentView.setMaterial(out.nbrdf[0], `${a}~${b}@${t}`, { preview: true });
       this.shown.latent = t;
       const flags = out.flags?.[0] ?? {};
       const warn = Object.entries(flags).filter(([, v]) => v === true).map(([k]) => k.replaceAll("_", " "));

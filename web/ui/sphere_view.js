@@ -3,8 +3,11 @@
  * A live sphere on a canvas: owns one SphereRenderer, coalesces redraws into animation frames,
  * bakes the weights into the shader once they have been still for BAKE_DELAY_MS, runs the
  * progressive environment accumulation, and turns pointer drags / arrow keys into light moves.
- * After each draw the canvas carries `data-rendered="<key>#<n>"` (n counts draws) and
- * `data-variant`, which the tests wait on.
+ * Material changes marked `preview` (the interpolation slider) are first drawn at half
+ * resolution and stretched (a new image within one short frame), then at full resolution with baked weights
+ * once the slider has been still for BAKE_DELAY_MS.
+ * After each full-resolution draw the canvas carries `data-rendered="<key>#<n>"` (n counts
+ * draws) and `data-variant`; after a preview draw `data-preview="<key>#<n>"`. Tests wait on them.
  */
 import { SphereRenderer } from "../gl/sphere.js";
 import { showError } from "./status.js";
@@ -22,6 +25,9 @@ export class SphereView {
   constructor(canvas, mlp, opts = {}) {
     this.canvas = canvas;
     canvas.width = canvas.height = opts.size ?? 256;
+    /** the full drawing-buffer size (the canvas is half that during a preview) */
+    this.targetSize = canvas.width;
+    this.previewPending = false;
     this.renderer = new SphereRenderer(canvas, mlp);
     this.view = { lightTheta: 45, lightPhi: 0, exposure: 1 };
     /** @type {"directional" | "environment"} */
@@ -37,18 +43,26 @@ export class SphereView {
     if (opts.interactive) this._interact();
   }
 
-  /** @param {Nbrdf} nb @param {string} key what is shown (material name, "a~b@t") */
-  setMaterial(nb, key) {
+  /**
+   * @param {Nbrdf} nb @param {string} key what is shown (material name, "a~b@t")
+   * @param {{preview?: boolean}} [opts] draw a half-resolution preview first
+   */
+  setMaterial(nb, key, opts = {}) {
     this.renderer.setMaterial(nb);
     this.key = key;
     this.canvas.dataset.material = key;
+    this.previewPending = Boolean(opts.preview) && this.lighting === "directional";
     clearTimeout(this.bakeTimer);
     this.bakeTimer = setTimeout(() => this._bake(), BAKE_DELAY_MS);
     this.schedule();
   }
 
   _bake() {
-    if (this.renderer.variant !== "auto" || !this.renderer.material) return;
+    this._fullSize();
+    if (this.renderer.variant !== "auto" || !this.renderer.material) {
+      this.schedule();
+      return;
+    }
     try {
       this.renderer.bake();
       this.schedule();
@@ -72,8 +86,14 @@ export class SphereView {
     this.schedule();
   }
 
+  _fullSize() {
+    if (this.canvas.width !== this.targetSize) this.canvas.width = this.canvas.height = this.targetSize;
+  }
+
   /** @param {number} size */
   setSize(size) {
+    this.targetSize = size;
+    this.previewPending = false;
     this.canvas.width = this.canvas.height = size;
     this.renderer.resetEnvironment();
     this.schedule();
@@ -96,6 +116,17 @@ export class SphereView {
     const t0 = performance.now();
     let info = "";
     try {
+      if (this.previewPending) {
+        this.previewPending = false;
+        this.renderer.drawDirectional(this.view, 0.5);
+        this.renderer.finish();
+        this.draws++;
+        this.canvas.dataset.preview = `${this.key}#${this.draws}`;
+        this.lastMs = performance.now() - t0;
+        this.onFrame?.(this.lastMs, `${this.renderer.lastVariant}, half-resolution preview`);
+        return this.lastMs;
+      }
+      this._fullSize();
       if (this.lighting === "environment") {
         const n = this.renderer.stepEnvironment(this.view.exposure);
         info = `${n} samples/pixel`;

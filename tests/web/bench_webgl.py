@@ -1,0 +1,228 @@
+"""Benchmark (a command, not a test) of the browser's WebGL2 sphere in headless Chromium
+(SwiftShader unless a GPU is there) against a real ``nbrdf serve``:
+
+- per shader variant generated from the shared GLSL (loop, unrolled, texture, baked): the
+  first draw after compiling (compile + JIT) and the steady frame time at 256 and 512 pixels;
+- a slider step in the interpolation view (input event -> new image on the canvas), direct
+  weight interpolation (in the browser) and, where the server has the bundle, latent space
+  (POST /api/interpolate + decode + upload + draw);
+- a light-drag step in the material view (baked weights), and a draw plus the next animation
+  frame (the browser presenting it) against two idle animation frames.
+
+Writes ``benchmarks/results/web_webgl.json`` and ``web_webgl.png``. Usage::
+
+    .venv/bin/python tests/web/bench_webgl.py [--repeats 20] [--data-dir data]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+RESULTS = REPO / "benchmarks" / "results"
+sys.path.insert(0, str(Path(__file__).parent))
+from conftest import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
+
+FRAMES_JS = """async ([name, size, variant, repeats]) => {
+  const S = await import('/gl/sphere.js'); const api = await import('/api.js');
+  const c = document.createElement('canvas'); c.width = c.height = size;
+  const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant});
+  r.setMaterial(await api.weights(name));
+  let t0 = performance.now();
+  r.drawDirectional({lightTheta: 45, lightPhi: 0, exposure: 1}); r.finish();
+  const first = performance.now() - t0;
+  const times = [];
+  for (let k = 0; k < repeats; k++) {
+    t0 = performance.now();
+    r.drawDirectional({lightTheta: 30 + k, lightPhi: 0, exposure: 1}); r.finish();
+    times.push(performance.now() - t0);
+  }
+  const renderer = S.rendererName(r.gl);
+  r.gl.getExtension('WEBGL_lose_context')?.loseContext();
+  return {first, times, renderer};
+}"""
+
+STEP_JS = """async ([input, canvas, value, attrs]) => {
+  const s = document.querySelector(input), c = document.querySelector(canvas);
+  const before = attrs.map((a) => c.getAttribute(a));
+  const t0 = performance.now();
+  const times = attrs.map(() => NaN);
+  const done = new Promise((res) => {
+    const o = new MutationObserver(() => {
+      attrs.forEach((a, k) => {
+        const changed = c.getAttribute(a) !== before[k];
+        if (Number.isNaN(times[k]) && changed) times[k] = performance.now() - t0;
+      });
+      if (times.every((x) => !Number.isNaN(x))) { o.disconnect(); res(); }
+    });
+    o.observe(c, {attributes: true, attributeFilter: attrs});
+  });
+  s.value = String(value);
+  s.dispatchEvent(new Event('input'));
+  await done;
+  return times;
+}"""
+
+
+PRESENT_JS = """async (n) => {
+  const v = window.nbrdf.material.sphere, out = [];
+  const frame = () => new Promise((r) => requestAnimationFrame(() => r()));
+  for (let k = 0; k < n; k++) {
+    const t0 = performance.now();
+    await new Promise((r) => requestAnimationFrame(() => { v.drawNow(); r(); }));
+    await frame();
+    out.push(performance.now() - t0);
+  }
+  return out;
+}"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _serve(data_dir: Path, log: Path) -> tuple[subprocess.Popen, str]:
+    import httpx
+
+    port = _free_port()
+    env = {
+        **os.environ,
+        "NBRDF_DATA_DIR": str(data_dir),
+        "NBRDF_DB_PATH": str(log.with_suffix(".db")),
+    }
+    nbrdf = Path(sys.executable).with_name("nbrdf")
+    proc = subprocess.Popen(
+        [str(nbrdf), "serve", "--port", str(port), "--log-level", "warning"],
+        cwd=REPO, env=env, stdout=open(log, "wb"), stderr=subprocess.STDOUT,
+    )  # fmt: skip
+    url = f"http://127.0.0.1:{port}"
+    for _ in range(600):
+        try:
+            if httpx.get(url + "/api/health", timeout=2).status_code == 200:
+                return proc, url
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    proc.kill()
+    raise SystemExit(f"server did not start: {log.read_text()}")
+
+
+def _summary(times: list[float]) -> dict:
+    s = sorted(times)
+    return {
+        "median_ms": statistics.median(s),
+        "p90_ms": s[int(0.9 * (len(s) - 1))],
+        "min_ms": s[0],
+        "n": len(s),
+    }
+
+
+def _steps(page, input_sel: str, canvas_sel: str, values, attrs=("data-rendered",)):
+    """Per value: milliseconds from the input event to each attribute's change."""
+    return [page.evaluate(STEP_JS, [input_sel, canvas_sel, v, list(attrs)]) for v in values]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=20, help="frames per variant and size")
+    ap.add_argument("--data-dir", type=Path, default=REPO / "data", help="fetched data dir")
+    ap.add_argument("--material", default="gold-metallic-paint")
+    ap.add_argument("--out", type=Path, default=RESULTS / "web_webgl.json")
+    args = ap.parse_args(argv)
+    from playwright.sync_api import sync_playwright
+    from tqdm import tqdm
+
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    log = Path("/tmp") / f"bench_webgl_{os.getpid()}.log"
+    proc, url = _serve(args.data_dir, log)
+    out: dict = {"command": "python tests/web/bench_webgl.py " + " ".join(argv or sys.argv[1:])}
+    out["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform()}
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={"width": 1280, "height": 800})
+            page.goto(url + "/harness.html")
+            frames = {}
+            jobs = [(v, s) for s in (256, 512) for v in ("loop", "unrolled", "texture", "baked")]
+            for variant, size in tqdm(jobs, desc="frames"):
+                r = page.evaluate(FRAMES_JS, [args.material, size, variant, args.repeats])
+                out["renderer"] = r["renderer"]
+                frames[f"{variant}@{size}"] = {"first_draw_ms": r["first"], **_summary(r["times"])}
+            out["frames"] = frames
+            a, b = "blue-acrylic", args.material
+            page.goto(f"{url}/?a={a}&b={b}&t=0", wait_until="commit")
+            page.wait_for_function("document.body.dataset.ready === '1'")
+            page.wait_for_timeout(500)
+            values = [round(0.05 * k, 2) for k in range(1, 21)]
+            both = ("data-preview", "data-rendered")
+            steps = _steps(page, "#interp-t", "#interp-weights", values, both)
+            out["slider_step_weights"] = {
+                "preview (half resolution)": _summary([x[0] for x in steps]),
+                "full resolution, baked (after 150 ms still)": _summary([x[1] for x in steps]),
+            }
+            health = page.evaluate("fetch('/api/health').then(r => r.json())")
+            if health.get("loaded", {}).get("bundle"):
+                steps = _steps(page, "#interp-t", "#interp-latent", values, both)
+                out["slider_step_latent"] = {
+                    "preview (half resolution)": _summary([x[0] for x in steps]),
+                    "full resolution, baked (after 150 ms still)": _summary([x[1] for x in steps]),
+                }
+            else:
+                out["slider_step_latent"] = "not measured: the server has no autoencoder bundle"
+            page.goto(f"{url}/?material={b}", wait_until="commit")
+            page.wait_for_function(
+                "(document.querySelector('#sphere').dataset.variant || '') === 'baked'"
+            )
+            light = _steps(page, "#light-theta", "#sphere", [20 + 2 * k for k in range(20)])
+            out["light_step_baked"] = _summary([x[0] for x in light])
+            idle = page.evaluate(
+                "async (n) => { const o = [];"
+                " for (let k = 0; k < n; k++) { const t = performance.now();"
+                " await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));"
+                " o.push(performance.now() - t); } return o; }",
+                args.repeats,
+            )
+            out["two_animation_frames_idle"] = _summary(idle)
+            out["draw_and_present_baked"] = _summary(page.evaluate(PRESENT_JS, args.repeats))
+            browser.close()
+    finally:
+        proc.terminate()
+        proc.wait(15)
+    args.out.write_text(json.dumps(out, indent=1) + "\n")
+    _chart(out, args.out.with_suffix(".png"))
+    print(json.dumps(out, indent=1))
+    return 0
+
+
+def _chart(out: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    names = list(out["frames"])
+    med = [out["frames"][n]["median_ms"] for n in names]
+    ax.bar(names, med, color=["#3e63dd" if "256" in n else "#30a46c" for n in names])
+    ax.axhline(20, color="#e5484d", ls="--", label="goal: 256x256 in 20 ms")
+    ax.set_yscale("log")
+    ax.set_ylabel("median frame time (ms, log)")
+    ax.set_title(f"WebGL2 sphere, {out.get('renderer', '')[:60]}", fontsize=9)
+    ax.tick_params(axis="x", rotation=45)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

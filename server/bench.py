@@ -126,6 +126,24 @@ def load(url: str, make_request, clients: int, duration: float, max_requests: in
     return out
 
 
+def http_ratio(url: str, names: list[str], repeats: int) -> dict:
+    """Median wall time of one GET /api/render (256 px PNG, cache off) for an NBRDF and for the
+    analytic GGX, one client, interleaved: the whole request (HTTP, render, PNG)."""
+    import httpx
+
+    nb, gg = [], []
+    with httpx.Client(base_url=url, timeout=60) as c:
+        for i in range(repeats):
+            for out, q in ((nb, f"material={names[i % len(names)]}"),
+                           (gg, f"analytic=ggx:alpha={0.05 + 0.01 * (i % 10):.2f}")):  # fmt: skip
+                t0 = time.perf_counter()
+                c.get(f"/api/render?{q}&size=256").raise_for_status()
+                out.append((time.perf_counter() - t0) * 1000)
+    n50, g50 = float(np.median(nb)), float(np.median(gg))
+    return {"size": 256, "repeats": repeats, "nbrdf_ms_p50": round(n50, 2),
+            "ggx_ms_p50": round(g50, 2), "ratio": round(n50 / g50, 2), "goal": 1.35}  # fmt: skip
+
+
 def gl_ratio(names: list[str], size: int, repeats: int) -> dict:
     """Median NBRDF and GGX render times (ms) in the same pipeline, interleaved."""
     from server.render.gl import GGXParams, RenderParams
@@ -174,11 +192,15 @@ def plot(result: dict, path: Path) -> None:
         ax.text(x, len(rows) - 0.5, lab, rotation=90, fontsize=7, va="top")
     ax.legend()
     ax.set_title(f"server latency, {result['clients']} concurrent clients, cache off")
-    r = result.get("ratio")
-    if r:
-        bx.bar(["NBRDF", "GGX"], [r["nbrdf_ms_p50"], r["ggx_ms_p50"]])
-        bx.set_ylabel(f"{r['size']}px render, median ms")
-        bx.set_title(f"ratio {r['ratio']} (goal <= {r['goal']})")
+    groups = [(k, result[k]) for k in ("ratio", "ratio_http") if k in result]
+    x = np.arange(len(groups))
+    bx.bar(x - 0.2, [g["nbrdf_ms_p50"] for _, g in groups], 0.4, label="NBRDF")
+    bx.bar(x + 0.2, [g["ggx_ms_p50"] for _, g in groups], 0.4, label="GGX")
+    bx.set_xticks(x, [f"{'GL only' if k == 'ratio' else 'HTTP+PNG'}\nratio {g['ratio']}"
+                      for k, g in groups])  # fmt: skip
+    bx.set_ylabel("256 px render, median ms")
+    bx.set_title("NBRDF / GGX, goal <= 1.35", fontsize=9)
+    bx.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -245,6 +267,7 @@ def run(args) -> int:
             return r.choice(choices)
 
         result["mixed"] = load(srv.url, mixed, args.clients, args.duration)
+        result["ratio_http"] = http_ratio(srv.url, names[:8], args.ratio_repeats)
         steps.update()
     finally:
         srv.stop()
@@ -254,7 +277,8 @@ def run(args) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     plot(result, args.out.with_suffix(".png"))
-    print(json.dumps({k: result[k] for k in ("decode", "render256", "ratio") if k in result},
+    keys = ("decode", "render256", "ratio", "ratio_http")
+    print(json.dumps({k: result[k] for k in keys if k in result},
                      indent=1))  # fmt: skip
     print(f"wrote {args.out} and {args.out.with_suffix('.png')}")
     return 0

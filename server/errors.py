@@ -91,28 +91,29 @@ class BodyLimitMiddleware:
                 if too_big:
                     return await self._reject(send)
         seen = 0
-        started = False
-
-        class TooLarge(Exception):
-            pass
+        state = {"started": False, "rejected": False}
 
         async def limited_receive():
             nonlocal seen
+            if state["rejected"]:
+                return {"type": "http.disconnect"}
             msg = await receive()
             if msg["type"] == "http.request":
                 seen += len(msg.get("body", b""))
                 if seen > self.max_bytes:
-                    raise TooLarge
+                    # answer 413 now and tell the app the client went away; what the app
+                    # sends afterwards is dropped
+                    if not state["started"]:
+                        state["rejected"] = True
+                        await self._reject(send)
+                    return {"type": "http.disconnect"}
             return msg
 
-        async def tracking_send(msg):
-            nonlocal started
+        async def guarded_send(msg):
+            if state["rejected"]:
+                return
             if msg["type"] == "http.response.start":
-                started = True
+                state["started"] = True
             await send(msg)
 
-        try:
-            await self.app(scope, limited_receive, tracking_send)
-        except TooLarge:
-            if not started:
-                await self._reject(send)
+        await self.app(scope, limited_receive, guarded_send)

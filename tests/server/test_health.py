@@ -42,3 +42,15 @@ def test_request_body_over_limit_is_413(client):
     )  # fmt: skip
     assert r.status_code == 413
     assert "larger than 1000000 bytes" in r.json()["detail"]
+
+
+def test_chunked_body_over_limit_is_413(client):
+    def chunks():
+        yield b'{"latent": ['
+        for _ in range(300):
+            yield b"0," * 2000
+        yield b"0]}"
+
+    r = client.post("/api/decode", content=chunks(), headers={"content-type": "application/json"})
+    assert r.status_code == 413
+    assert "larger than" in r.json()["detail"]

@@ -17,6 +17,13 @@ def _v(pkg: str) -> str | None:
         return None
 
 
+def _manifest(bundle) -> dict | None:
+    if bundle is None:
+        return None
+    m = getattr(bundle, "manifest", None) or {}
+    return {k: m.get(k) for k in ("created_utc", "command", "seed", "n_materials")}
+
+
 @router.get("/health")
 def health(request: Request) -> dict:
     s = request.app.state
@@ -36,6 +43,7 @@ def health(request: Request) -> dict:
             "bundle": catalog.bundle is not None,
             "bundle_path": catalog.bundle_state.path,
             "bundle_error": catalog.bundle_state.error,
+            "bundle_manifest": _manifest(catalog.bundle),
             "saved_materials": len(s.store.names()),
             "gl_renderer": renders.renderer.renderer_name if renders.available else None,
             "gl_error": renders.error,

@@ -108,3 +108,44 @@ def test_webgl_sphere_matches_torch_reference(page, web_data_dir, variant):
         assert want.max() > 20, f"{name}: reference render is black"
         assert diff.mean() <= 0.05 and diff.max() <= 2, "; ".join(report)
     print("; ".join(report))
+
+
+ENV_JS = """async ([name, size, frames]) => {
+  const S = await import('/gl/sphere.js'); const api = await import('/api.js');
+  const c = document.createElement('canvas'); c.width = c.height = size;
+  const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant: 'baked'});
+  r.setMaterial(await api.weights(name));
+  let n = 0;
+  for (let k = 0; k < frames; k++) n = r.stepEnvironment(1, 16);
+  const d = r.readPixels();
+  r.gl.getExtension('WEBGL_lose_context')?.loseContext();
+  let s = '';
+  for (let k = 0; k < d.length; k += 8192) s += String.fromCharCode(...d.subarray(k, k + 8192));
+  return [n, btoa(s)];
+}"""
+
+
+def test_environment_accumulation_converges_to_torch_reference(page, web_data_dir):
+    """Progressive environment lighting (random cosine-weighted samples, 512 per pixel) against
+    ``render_environment`` (a fixed set of 512 per pixel): both Monte Carlo estimates of the
+    same integral, so compared on the mean over the sphere and per pixel after a 4x4 box blur."""
+    import torch
+    from pixels import decode
+
+    from training.render import nbrdf_fr, render_environment, sphere_geometry, to_display
+
+    name, size = "gold-metallic-paint", 48
+    n, b64 = page.page.evaluate(ENV_JS, [name, size, 32])
+    assert n == 512
+    got = decode(b64, size).astype(np.float64)
+    w = Library(web_data_dir).load(name)
+    flat = torch.tensor(w.flat(), dtype=torch.float64)[None]
+    img = render_environment(nbrdf_fr(flat), sphere_geometry(size, torch.float64), 512)
+    want = np.round(to_display(img[0]).numpy() * 255)
+    mask = sphere_geometry(size).mask.numpy()
+    print(f"env means {got[mask].mean():.2f} vs {want[mask].mean():.2f}", end=" ")
+    assert abs(got[mask].mean() - want[mask].mean()) < 0.01 * want[mask].mean()
+    blur = lambda a: a.reshape(size // 4, 4, size // 4, 4, 3).mean((1, 3))  # noqa: E731
+    inside = blur(mask[..., None].repeat(3, -1).astype(float)) == 1
+    print(f"blurred mean abs {np.abs(blur(got) - blur(want))[inside].mean():.2f}")
+    assert np.abs(blur(got) - blur(want))[inside].mean() < 1.5

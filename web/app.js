@@ -151,7 +151,7 @@ async function main() {
   Object.defineProperty(app, "interp", {
     get: () => (interp ??= new InterpolateView(mlp, { features: app.features, onChange: syncUrl, onOpen: (nb, name) => { showView("material"); app.material.show(nb, name); } })),
   });
-  Object.defineProperty(app, "compare", { get: () => (compare ??= new CompareView(mlp, app.features)) });
+  Object.defineProperty(app, "compare", { get: () => (compare ??= new CompareView(mlp)) });
   $("tab-map").addEventListener("click", () => { showView("map"); syncUrl(); });
   $("tab-material").addEventListener("click", () => { showView("material"); if (!app.material.name && app.materials?.length) openMaterial(app.materials[0].name); syncUrl(); });
   $("tab-interpolate").addEventListener("click", () => {

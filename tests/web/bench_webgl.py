@@ -165,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
             page.wait_for_timeout(500)
             values = [round(0.05 * k, 2) for k in range(1, 21)]
             both = ("data-preview", "data-rendered")
+            if not page.is_checked("#interp-show-weights"):
+                page.check("#interp-show-weights")
             steps = _steps(page, "#interp-t", "#interp-weights", values, both)
             out["slider_step_weights"] = {
                 "preview (half resolution)": _summary([x[0] for x in steps]),
@@ -172,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
             }
             health = page.evaluate("fetch('/api/health').then(r => r.json())")
             if health.get("loaded", {}).get("bundle"):
+                page.uncheck("#interp-show-weights")  # the latent view alone, as by default
                 steps = _steps(page, "#interp-t", "#interp-latent", values, both)
                 out["slider_step_latent"] = {
                     "preview (half resolution)": _summary([x[0] for x in steps]),

@@ -75,26 +75,30 @@ def test_open_material_renders_sphere(open_page):
     p.screenshot("material-narrow")
 
 
-def _weights_image(p, t: float) -> np.ndarray:
-    """Move the slider to t; wait for the new full-resolution image (not the preview)."""
-    before = p.page.evaluate("document.querySelector('#interp-weights').dataset.rendered")
+def _slider_image(p, t: float, canvas: str = "#interp-weights", suffix: str = ":weights"):
+    """Move the slider to t; wait for the canvas's new full-resolution image (not the preview)."""
+    before = p.page.evaluate(f"document.querySelector({canvas!r}).dataset.rendered")
     p.page.evaluate(
         "t => { const s = document.querySelector('#interp-t'); s.value = String(t);"
         " s.dispatchEvent(new Event('input')); }",
         t,
     )
-    key = f"{A}~{B}@{t}:weights#"
     p.page.wait_for_function(
-        "([key, before]) => { const r = document.querySelector('#interp-weights').dataset.rendered;"
-        " return r !== before && r.startsWith(key); }",
-        arg=[key, before],
+        "([sel, key, before]) => { const r = document.querySelector(sel).dataset.rendered;"
+        " return r !== before && (r || '').startsWith(key); }",
+        arg=[canvas, f"{A}~{B}@{t}{suffix}#", before],
     )
-    return read_canvas(p.page, "#interp-weights").astype(float)
+    return read_canvas(p.page, canvas).astype(float)
+
+
+_weights_image = _slider_image
 
 
 def test_interpolation_slider_moves_between_endpoints(open_page, server):
     p = open_page()
     p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
+    if not p.page.is_checked("#interp-show-weights"):  # the toggle beside the latent view
+        p.page.check("#interp-show-weights")
     size = p.page.evaluate("document.querySelector('#interp-weights').width")
     end_a = webgl_render(p.page, A, size, "texture").astype(float)
     end_b = webgl_render(p.page, B, size, "texture").astype(float)
@@ -118,8 +122,12 @@ def test_interpolation_slider_moves_between_endpoints(open_page, server):
     assert "t=1" in p.page.evaluate("location.search")
     p.page.wait_for_function("document.querySelectorAll('#interp-strip canvas').length === 7")
     bundle = httpx.get(server + "/api/health").json()["loaded"].get("bundle")
-    if bundle:
-        rendered(p.page, "#interp-latent", f"{A}~{B}@1")
+    if bundle:  # latent space: the decoded ends resemble their materials
+        lat0 = _slider_image(p, 0, "#interp-latent", "")
+        lat1 = _slider_image(p, 1, "#interp-latent", "")
+        assert dist(lat0, end_a) < dist(lat0, end_b) and dist(lat1, end_b) < dist(lat1, end_a)
+        lat_mid = _slider_image(p, 0.5, "#interp-latent", "")
+        assert dist(lat_mid, lat0) > 1 and dist(lat_mid, lat1) > 1
     else:  # latent interpolation needs the autoencoder bundle: the page says so
         assert "latent interpolation unavailable" in p.page.inner_text("#interp-latent-note")
     p.screenshot("interpolate-wide")
@@ -135,6 +143,8 @@ def test_deep_links(open_page):
     assert p.page.locator("#interp-view").is_visible()
     assert p.page.input_value("#interp-t") == "0.3"
     assert p.page.inner_text("#interp-t-out") == "0.30"
+    if not p.page.is_checked("#interp-show-weights"):
+        p.page.check("#interp-show-weights")
     rendered(p.page, "#interp-weights", f"{A}~{B}@0.3:weights")
     # an unknown material: the error is shown in the page, nothing crashes
     p.page.goto(p.server + "/?material=no-such-material", wait_until="commit")
@@ -150,7 +160,11 @@ def test_compare_with_server_render(open_page):
     p.page.wait_for_function(f"document.querySelector('#cmp-view').dataset.compared === '{A}'")
     mean = float(p.page.evaluate("document.querySelector('#cmp-diff').dataset.mean"))
     worst = float(p.page.evaluate("document.querySelector('#cmp-diff').dataset.max"))
-    assert mean <= 0.25 and worst <= 3, (mean, worst)
+    assert mean <= 0.05 and worst <= 2, (mean, worst)
+    spec = p.page.evaluate("document.querySelector('#cmp-fit').dataset.spec")
+    assert spec.startswith("ggx:alpha="), spec
+    fit = read_canvas(p.page, "#cmp-fit").astype(float)
+    assert fit[fit.shape[0] // 2, fit.shape[1] // 2].sum() > 30  # the GGX fit is rendered
     p.screenshot("compare-wide")
 
 

@@ -1,13 +1,14 @@
 // @ts-check
 /**
  * Compare: the NBRDF rendered in WebGL (this browser), the server's moderngl PNG of the same
- * material and light, the best analytic (GGX) fit rendered by the server where the importance
- * sampling parameters are available, and |WebGL - server| x 10 with its statistics in 8-bit
- * levels.
+ * material and light, the best GGX fit (fitted here, `fit.js`, rendered by the server's
+ * analytic path), and |WebGL - server| x 10 with its statistics in 8-bit levels.
  */
 import * as api from "../api.js";
 import { SphereView } from "./sphere_view.js";
 import { note, message } from "./status.js";
+import { fitGGX } from "./fit.js";
+import { fr } from "../gl/mlp_ref.js";
 
 /** @param {string} id */
 const $ = (id) => /** @type {any} */ (document.getElementById(id));
@@ -22,20 +23,9 @@ function put(c, img) {
   return g.getImageData(0, 0, SIZE, SIZE);
 }
 
-/** A GGX spec string from the sampling-parameter document (tolerant of its field layout). @param {any} doc */
-export function ggxSpec(doc) {
-  const p = doc?.parameters ?? doc?.ggx ?? doc;
-  const alpha = p?.alpha ?? p?.roughness;
-  const kd = p?.kd ?? p?.diffuse, ks = p?.ks ?? p?.specular;
-  if (alpha === undefined || kd === undefined || ks === undefined) return null;
-  const fmt = (/** @type {number | number[]} */ v) => (Array.isArray(v) ? v.map((x) => +x.toPrecision(5)).join("/") : String(+(+v).toPrecision(5)));
-  return `ggx:alpha=${fmt(Array.isArray(alpha) ? alpha[0] : alpha)},kd=${fmt(kd)},ks=${fmt(ks)}`;
-}
-
 export class CompareView {
-  /** @param {string} mlp @param {{importance: boolean, why: string}} features */
-  constructor(mlp, features) {
-    this.features = features;
+  /** @param {string} mlp */
+  constructor(mlp) {
     this.view = new SphereView($("cmp-webgl"), mlp, { size: SIZE });
     this.view.setVariant("baked");
     this.name = "";
@@ -47,8 +37,10 @@ export class CompareView {
     $("cmp-title").textContent = name;
     for (const id of ["cmp-note", "cmp-fit-note"]) note($(id), "");
     const params = { size: SIZE, ...light };
+    let nb;
     try {
-      this.view.setMaterial(await api.weights(name), name);
+      nb = await api.weights(name);
+      this.view.setMaterial(nb, name);
       this.view.setView(light);
       this.view.drawNow();
     } catch (e) {
@@ -64,11 +56,11 @@ export class CompareView {
     }
     if (server) this._diff(webgl, server);
     try {
-      if (!this.features.importance) throw new Error(this.features.why || "the server has no importance-sampling fits");
-      const spec = ggxSpec(await api.importance(name, "ggx"));
-      if (!spec) throw new Error("the sampling parameters have no GGX alpha/kd/ks");
-      put($("cmp-fit"), await api.image(api.renderUrl({ analytic: spec, ...params })));
-      $("cmp-fit-caption").textContent = spec;
+      const model = nb;
+      const fit = fitGGX((wi, wo) => fr(model, wi, wo));
+      put($("cmp-fit"), await api.image(api.renderUrl({ analytic: fit.spec, ...params })));
+      $("cmp-fit-caption").textContent = `${fit.spec} (log error ${fit.error.toFixed(3)})`;
+      $("cmp-fit").dataset.spec = fit.spec;
     } catch (e) {
       const c = $("cmp-fit");
       /** @type {CanvasRenderingContext2D} */ (c.getContext("2d")).clearRect(0, 0, c.width, c.height);

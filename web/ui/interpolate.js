@@ -38,8 +38,22 @@ export class InterpolateView {
     this.shown = { latent: NaN, weights: NaN };
     $("interp-t").addEventListener("input", () => this.setT(+$("interp-t").value));
     $("interp-form").addEventListener("submit", (/** @type {Event} */ ev) => { ev.preventDefault(); this.load($("interp-a").value.trim(), $("interp-b").value.trim(), this.t); });
-    $("interp-show-weights").addEventListener("change", () => { $("interp-weights-panel").hidden = !$("interp-show-weights").checked; });
+    $("interp-show-weights").addEventListener("change", () => this._showWeights($("interp-show-weights").checked));
     $("interp-open").addEventListener("click", () => this.latentView.renderer.material && this.opts.onOpen(this.latentView.renderer.material, this.latentView.key));
+  }
+
+  /** Show or hide the direct weight interpolation (rendered only while shown). @param {boolean} on */
+  _showWeights(on) {
+    $("interp-show-weights").checked = on;
+    $("interp-weights-panel").hidden = !on;
+    if (on) this._weights();
+  }
+
+  _weights() {
+    if (!this.a || !this.b || $("interp-weights-panel").hidden) return;
+    const { a, b } = this.names;
+    this.weightView.setMaterial(lerpWeights(this.a, this.b, this.t), `${a}~${b}@${this.t}:weights`, { preview: true });
+    this.shown.weights = this.t;
   }
 
   get names() {
@@ -71,8 +85,7 @@ export class InterpolateView {
     $("interp-t-out").textContent = this.t.toFixed(2);
     if (!this.a || !this.b) return;
     const { a, b } = this.names;
-    this.weightView.setMaterial(lerpWeights(this.a, this.b, this.t), `${a}~${b}@${this.t}:weights`, { preview: true });
-    this.shown.weights = this.t;
+    this._weights();
     this.opts.onChange();
     this._latent(a, b, this.t);
   }
@@ -94,8 +107,7 @@ export class InterpolateView {
       this.latentOk = false;
       $("interp-latent").dataset.error = message(e);
       note($("interp-latent-note"), `latent interpolation unavailable: ${message(e)}; the direct weight interpolation is shown on the right`, "error");
-      $("interp-show-weights").checked = true;
-      $("interp-weights-panel").hidden = false;
+      if (!$("interp-show-weights").checked) this._showWeights(true);
     }
   }
 

@@ -16,7 +16,7 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
-from server.api.routes import embedding, health, importance, latent, library, materials, render
+from server.api.routes import embedding, health, importance, latent, library, lod, materials, render
 from server.errors import BodyLimitMiddleware, install_error_handlers
 from server.render.service import RenderService
 from server.request_log import RequestLogMiddleware
@@ -99,7 +99,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.dependency_overrides[get_settings] = lambda: settings
     install_error_handlers(app)
-    for module in (health, materials, latent, embedding, importance, render, library):
+    for module in (health, materials, latent, embedding, importance, render, library, lod):
         app.include_router(module.router, prefix="/api")
 
     @app.get("/glsl/nbrdf_mlp.glsl", include_in_schema=False)

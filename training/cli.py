@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "training.commands.fit",
     "training.commands.importance",
     "training.commands.stability",
+    "training.commands.bench",
 ]
 
 

@@ -1,0 +1,131 @@
+"""Level of detail and benchmark charts.
+
+GET /api/materials/{name}/lod?pixels=64&budget=0.005&lighting=all  the cheapest model meeting
+    the budget (largest SSIM loss at that on-screen size) and why (``training.lod.selector``)
+GET /api/benchmarks                     the speed/accuracy and LOD charts and the table summary
+GET /api/benchmarks/files/{file}        one PNG / JSON of ``benchmarks/results``
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import threading
+from pathlib import Path
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Query, Request
+from fastapi.responses import FileResponse
+
+from server.api.deps import CatalogDep
+from server.services.errors import Invalid, NotFound
+from training.lod import COSTS_PATH, GL_PATH, RESULTS, TABLE_PATH
+from training.lod.selector import LIGHTING_CHOICES, candidate_costs, check_request, choose
+
+router = APIRouter(tags=["level of detail"])
+
+CHARTS = (
+    ("speed_accuracy.png", "Speed against accuracy (median over materials)"),
+    ("speed_accuracy_materials.png", "Speed against accuracy per material"),
+    ("lod_savings.png", "LOD savings on the sample scene"),
+    ("fit_sizes.png", "Network size sweep (fitting)"),
+    ("stability_grazing.png", "Stability: NBRDF error by theta_i and theta_o"),
+    ("stability_analytic.png", "Stability: analytic fits over random starts"),
+    ("stability_numerics.png", "Stability: float32 / float16 against float64"),
+)
+_FILE = re.compile(r"^[A-Za-z0-9_.-]{1,100}\.(png|json)$")
+_cache: dict[str, tuple[float, dict]] = {}
+_lock = threading.Lock()
+
+
+def get_results_dir(request: Request) -> Path:
+    """``app.state.lod_results_dir`` when set (tests), else ``benchmarks/results``."""
+    return Path(getattr(request.app.state, "lod_results_dir", RESULTS))
+
+
+ResultsDep = Annotated[Path, Depends(get_results_dir)]
+
+
+def _json(path: Path) -> dict | None:
+    """The parsed file, re-read when its mtime changes; None when missing or unreadable."""
+    try:
+        mtime = path.stat().st_mtime
+    except OSError:
+        return None
+    with _lock:
+        hit = _cache.get(str(path))
+        if hit and hit[0] == mtime:
+            return hit[1]
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    with _lock:
+        _cache[str(path)] = (mtime, doc)
+    return doc
+
+
+@router.get("/materials/{name}/lod")
+def material_lod(
+    name: str,
+    catalog: CatalogDep,
+    results: ResultsDep,
+    pixels: Annotated[int, Query(description="on-screen size of the object, pixels")] = 64,
+    budget: Annotated[float, Query(description="largest allowed SSIM loss (1 - SSIM)")] = 0.005,
+    lighting: Annotated[str, Query(description=" | ".join(LIGHTING_CHOICES))] = "all",
+) -> dict:
+    """The model a view of ``name`` at ``pixels`` should use under ``budget``, and why."""
+    catalog.entry(name)  # 404 for unknown materials, 422 for malformed names
+    if not math.isfinite(budget):
+        raise Invalid(f"budget must be a finite number, got {budget}")
+    try:
+        check_request(pixels, budget, lighting)
+    except ValueError as e:
+        raise Invalid(str(e)) from None
+    table = _json(results / TABLE_PATH.name)
+    costs = candidate_costs(_json(results / COSTS_PATH.name), _json(results / GL_PATH.name))
+    entry = (table or {}).get("materials", {}).get(name)
+    out = choose(name, entry, pixels, budget, lighting, costs)
+    out["table_source"] = f"benchmarks/results/{TABLE_PATH.name}" if table else None
+    return out
+
+
+@router.get("/benchmarks")
+def benchmarks(results: ResultsDep) -> dict:
+    """Charts present in ``benchmarks/results`` (with URLs) and a summary of the LOD table."""
+    charts = [
+        {"file": f, "title": t, "url": f"/api/benchmarks/files/{f}"}
+        for f, t in CHARTS
+        if (results / f).is_file()
+    ]
+    table = _json(results / TABLE_PATH.name)
+    gl = _json(results / GL_PATH.name)
+    summary = None
+    if table:
+        summary = {
+            "materials": sorted(table.get("materials", {})),
+            "config": table.get("config"),
+            "runs": [
+                {k: r.get(k) for k in ("command", "date", "timing_s")}
+                for r in table.get("runs", [])
+            ],
+        }
+    savings = _json(results / "lod_savings.json")
+    return {
+        "charts": charts,
+        "lod_table": summary,
+        "gl_renderer": (gl or {}).get("renderer"),
+        "savings": None if savings is None else savings.get("settings"),
+    }
+
+
+@router.get("/benchmarks/files/{file}", include_in_schema=False)
+def benchmark_file(file: str, results: ResultsDep) -> FileResponse:
+    if not _FILE.match(file) or file.startswith("."):
+        raise Invalid(f"bad file name {file!r} (letters, digits, _.- ; .png or .json)")
+    path = results / file
+    if not path.is_file():
+        raise NotFound(f"no benchmark result {file!r}")
+    media = "image/png" if file.endswith(".png") else "application/json"
+    return FileResponse(path, media_type=media, headers={"Cache-Control": "no-cache"})

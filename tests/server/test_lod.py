@@ -1,0 +1,99 @@
+"""GET /api/materials/{name}/lod and /api/benchmarks against the real app (real catalog,
+real EGL context in the lifespan), on a small results folder written here."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from training.lod.candidates import FULL, all_candidates
+from training.lod.selector import NO_TABLE
+
+
+def _entry(loss: dict[str, float]) -> dict:
+    cands = {}
+    for n, v in loss.items():
+        m = {"ssim": 1.0 - v, "mae": v}
+        cands[n] = {
+            "scores": {str(px): {"directional": m, "environment": m} for px in (32, 64, 128, 256)}
+        }
+    return {"reference": "teacher", "anisotropic": False, "candidates": cands}
+
+
+@pytest.fixture(scope="module")
+def results(client, tmp_path_factory):
+    d = tmp_path_factory.mktemp("results")
+    names = list(all_candidates())
+    loss = {n: 0.05 for n in names}
+    loss.update({"nbrdf-12x12": 0.003, FULL: 0.0})
+    (d / "lod_table.json").write_text(json.dumps({"materials": {"brass": _entry(loss)}}))
+    gl = {
+        "renderer": "test",
+        "candidates": {
+            n: {"shading_ms": float(i + 1), "frame_ms": i + 2.0} for i, n in enumerate(names)
+        },
+    }
+    (d / "lod_gl_timing.json").write_text(json.dumps(gl))
+    from PIL import Image
+
+    Image.new("RGB", (4, 4)).save(d / "speed_accuracy.png")
+    client.app.state.lod_results_dir = d
+    yield d
+    del client.app.state.lod_results_dir
+
+
+def test_lod_choice_and_reasons(client, results):
+    r = client.get("/api/materials/brass/lod", params={"pixels": 64, "budget": 0.005})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["choice"]["candidate"] == "nbrdf-12x12"
+    assert body["input"] == "hd6" and body["table"] is True
+    assert len(body["candidates"]) == len(all_candidates())
+    verdicts = {c["candidate"]: c["meets_budget"] for c in body["candidates"]}
+    assert verdicts["ggx"] is False and verdicts[FULL] is True
+    assert "cheapest" in body["reason"]
+    loose = client.get("/api/materials/brass/lod", params={"pixels": 64, "budget": 0.1}).json()
+    assert loose["choice"]["candidate"] == body["candidates"][0]["candidate"]
+
+
+def test_material_without_table_gets_full(client, results):
+    r = client.get("/api/materials/steel/lod", params={"pixels": 32, "budget": 0.01})
+    assert r.status_code == 200
+    assert r.json()["choice"]["candidate"] == FULL and r.json()["reason"] == NO_TABLE
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"budget": "nan"},
+        {"budget": "-0.1"},
+        {"budget": "inf"},
+        {"budget": "2"},
+        {"pixels": "0"},
+        {"pixels": "abc"},
+        {"pixels": "99999999"},
+        {"lighting": "sunset"},
+    ],
+)
+def test_bad_parameters_are_422(client, results, params):
+    r = client.get("/api/materials/brass/lod", params=params)
+    assert r.status_code == 422, (params, r.text)
+    assert "detail" in r.json() or "error" in r.json()
+
+
+def test_unknown_material_is_404(client, results):
+    r = client.get("/api/materials/no-such-material/lod")
+    assert r.status_code == 404
+
+
+def test_benchmarks_lists_and_serves_charts(client, results):
+    body = client.get("/api/benchmarks").json()
+    assert [c["file"] for c in body["charts"]] == ["speed_accuracy.png"]
+    assert body["lod_table"]["materials"] == ["brass"]
+    r = client.get(body["charts"][0]["url"])
+    assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+    assert r.content[:4] == b"\x89PNG"
+    assert client.get("/api/benchmarks/files/missing.png").status_code == 404
+    assert client.get("/api/benchmarks/files/..%2Fsettings.py").status_code in (404, 422)
+    assert client.get("/api/benchmarks/files/x.txt").status_code == 422

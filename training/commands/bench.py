@@ -1,0 +1,128 @@
+"""``nbrdf lod-table`` (the per-material LOD candidate table) and ``nbrdf bench`` (every
+speed-against-accuracy and LOD chart, regenerated from the saved results; ``--run`` re-measures
+the torch CPU costs first). The moderngl frame times come from ``nbrdf bench-gl`` (server
+package, since ``training`` never imports moderngl)."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+from training.lod import COSTS_PATH, GL_PATH, RESULTS, TABLE_PATH, WEIGHTS_PATH
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    t = sub.add_parser("lod-table", help="fit, render and score the LOD candidates of a scene")
+    t.add_argument("materials", nargs="*", help="library names (default: the sample scene)")
+    t.add_argument("--data-dir", type=Path, default=None)
+    t.add_argument("--out", type=Path, default=TABLE_PATH)
+    t.add_argument("--weights", type=Path, default=WEIGHTS_PATH)
+    t.add_argument(
+        "--max-materials",
+        type=int,
+        default=None,
+        help="do at most this many materials not yet in the table (split long runs)",
+    )
+    t.add_argument("--force", action="store_true", help="redo materials already in the table")
+    t.add_argument("--samples", type=int, default=None, help="distillation pairs per material")
+    t.add_argument("--epochs", type=int, default=None, help="distillation epochs")
+    t.add_argument("--analytic-steps", type=int, default=None)
+    t.add_argument("--pixels", type=int, nargs="+", default=None)
+    t.set_defaults(func=cmd_table)
+
+    b = sub.add_parser("bench", help="regenerate the speed/accuracy and LOD charts (JSON + PNG)")
+    b.add_argument("--results", type=Path, default=RESULTS)
+    b.add_argument("--table", type=Path, default=None, help="default: RESULTS/lod_table.json")
+    b.add_argument("--run", action="store_true", help="re-measure torch CPU evaluations/s first")
+    b.add_argument(
+        "--stability",
+        action="store_true",
+        help="also measure stability sections a (grazing) and b (analytic starts)",
+    )
+    b.add_argument(
+        "--docs",
+        type=Path,
+        default=None,
+        help="rewrite this file's speed/LOD section (e.g. docs/benchmarks.md)",
+    )
+    b.add_argument("--data-dir", type=Path, default=None)
+    b.set_defaults(func=cmd_bench)
+
+
+def _command() -> str:
+    return "nbrdf " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def cmd_table(args) -> int:
+    import dataclasses
+    import json
+
+    from training.lod.scene import SceneMaterial, sample_scene
+    from training.lod.table import TableConfig, build
+
+    scene = sample_scene(args.data_dir)
+    if args.materials:
+        known = {m.name: m for m in scene}
+        scene = [known.get(n, SceneMaterial(n, n)) for n in args.materials]
+    done = set()
+    if args.out.is_file() and not args.force:
+        done = set(json.loads(args.out.read_text()).get("materials", {}))
+    todo = [m for m in scene if m.name not in done]
+    if args.max_materials is not None:
+        todo = todo[: args.max_materials]
+    if not todo:
+        print(f"every material is already in {args.out} (use --force to redo)")
+        return 0
+    over = {
+        "samples": args.samples,
+        "max_epochs": args.epochs,
+        "analytic_steps": args.analytic_steps,
+        "pixels": tuple(args.pixels) if args.pixels else None,
+    }
+    cfg = dataclasses.replace(TableConfig(), **{k: v for k, v in over.items() if v is not None})
+    if any(p < 8 or p > 1024 for p in cfg.pixels):
+        raise ValueError("pixels must be in [8, 1024]")
+    print(f"{len(todo)} materials: {', '.join(m.name for m in todo)}", flush=True)
+    doc = build(todo, cfg, args.out, args.weights, _command(), args.data_dir)
+    print(f"wrote {args.out} ({len(doc['materials'])} materials) and {args.weights}")
+    print("timing (s):", doc["runs"][-1]["timing_s"])
+    return 0
+
+
+def cmd_bench(args) -> int:
+    import json
+
+    from training.lod import charts, savings
+
+    res = args.results
+    table_path = args.table or res / TABLE_PATH.name
+    if not table_path.is_file():
+        raise FileNotFoundError(f"{table_path}: no LOD table (run `nbrdf lod-table` first)")
+    table = json.loads(table_path.read_text())
+    costs_path, gl_path = res / COSTS_PATH.name, res / GL_PATH.name
+    if args.run:
+        from training.lod.costs import measure_torch
+
+        measure_torch(costs_path, _command())
+    costs = json.loads(costs_path.read_text()) if costs_path.is_file() else None
+    gl = json.loads(gl_path.read_text()) if gl_path.is_file() else None
+    if gl is None:
+        print(f"note: {gl_path} missing; run `nbrdf bench-gl` for moderngl frame times")
+    written = charts.write_all(table, costs, gl, res)
+    written += savings.write(table, costs, gl, res)
+    if args.stability:
+        from training.lod import stability
+
+        written += stability.write_sections(res, args.data_dir, table)
+    if args.docs:
+        from training.lod.docs import update_section
+
+        update_section(args.docs, table, costs, gl, res)
+        written.append(args.docs)
+    for p in written:
+        print("wrote", p)
+    return 0

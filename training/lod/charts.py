@@ -1,0 +1,199 @@
+"""Speed against accuracy charts from the saved LOD results (``nbrdf bench``).
+
+``speed_accuracy.png``: per candidate, the median over materials (bars: inter-quartile range)
+of 1 - SSIM and MAE at one on-screen size against moderngl shading ms per 256 x 256 frame,
+torch CPU microseconds per evaluation and memory; materials scored against the teacher and
+against measured ground truth drawn separately. ``speed_accuracy_materials.png``: one panel per
+material, 1 - SSIM against shading cost at every measured size. ``speed_accuracy.json``: the
+numbers of the aggregated chart.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from training.lod.selector import candidate_costs, cost_order, losses_at
+
+FLOOR = 1e-5
+"""losses below this are drawn at it (the full network scored against itself is exactly 0)"""
+AGG_PIXELS = 256
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _x_axes(costs: dict) -> list[tuple[str, str, dict]]:
+    axes = []
+    if any(c["gl_ms"] is not None for c in costs.values()):
+        axes.append(("gl_ms", "moderngl shading ms per 256x256 frame", {}))
+    if any(c["torch_evals_per_s"] is not None for c in costs.values()):
+        us = {n: 1e6 / c["torch_evals_per_s"] for n, c in costs.items() if c["torch_evals_per_s"]}
+        axes.append(("torch_us", "torch CPU microseconds per evaluation", us))
+    axes.append(("memory_bytes", "memory (bytes, float32)", {}))
+    return axes
+
+
+def _xval(costs: dict, key: str, extra: dict, name: str):
+    return extra.get(name) if key == "torch_us" else costs[name][key]
+
+
+def aggregate(table: dict, costs: dict, pixels: int = AGG_PIXELS) -> dict:
+    """reference kind -> candidate -> {ssim_loss / mae: median, q25, q75; n}."""
+    out: dict[str, dict] = {}
+    for kind in ("teacher", "rgl-measured"):
+        mats = [m for m in table["materials"].values() if m["reference"] == kind]
+        if not mats:
+            continue
+        out[kind] = {}
+        for n in cost_order(costs):
+            vals = [
+                losses_at(m["candidates"][n]["scores"], pixels, "all")[:2]
+                for m in mats
+                if n in m["candidates"]
+            ]
+            if not vals:
+                continue
+            a = np.asarray(vals)
+            row = {"n": len(vals)}
+            for j, k in enumerate(("ssim_loss", "mae")):
+                q = np.percentile(a[:, j], [25, 50, 75])
+                row[k] = {"median": float(q[1]), "q25": float(q[0]), "q75": float(q[2])}
+            out[kind][n] = row
+    return out
+
+
+def speed_accuracy(table: dict, costs: dict, path: Path, pixels: int = AGG_PIXELS) -> dict:
+    plt = _plt()
+    agg = aggregate(table, costs, pixels)
+    axes_def = _x_axes(costs)
+    fig, axes = plt.subplots(2, len(axes_def), figsize=(4.6 * len(axes_def), 7.5), squeeze=False)
+    colors = {"teacher": "tab:blue", "rgl-measured": "tab:red"}
+    labels = {"teacher": "vs the 675-weight teacher", "rgl-measured": "vs measured RGL data"}
+    for col, (key, xlabel, extra) in enumerate(axes_def):
+        for row, metric in enumerate(("ssim_loss", "mae")):
+            ax = axes[row][col]
+            for kind, rows in agg.items():
+                nets = [n for n in rows if n.startswith("nbrdf")]
+                nets.sort(key=lambda n: costs[n]["memory_bytes"])
+                for group, style in ((nets, "o-"), ([n for n in rows if n not in nets], "^")):
+                    xs = [_xval(costs, key, extra, n) for n in group]
+                    keep = [i for i, x in enumerate(xs) if x is not None]
+                    if not keep:
+                        continue
+                    xs = [xs[i] for i in keep]
+                    names = [group[i] for i in keep]
+                    med = [max(rows[n][metric]["median"], FLOOR) for n in names]
+                    lo = [med[i] - max(rows[n][metric]["q25"], FLOOR) for i, n in enumerate(names)]
+                    hi = [max(rows[n][metric]["q75"], FLOOR) - med[i] for i, n in enumerate(names)]
+                    ax.errorbar(
+                        xs,
+                        med,
+                        yerr=[lo, hi],
+                        fmt=style,
+                        color=colors[kind],
+                        ms=5,
+                        capsize=2,
+                        label=labels[kind] if style == "o-" else None,
+                    )
+                    for x, y, n in zip(xs, med, names):
+                        ax.annotate(
+                            n.replace("nbrdf-", ""),
+                            (x, y),
+                            fontsize=6,
+                            xytext=(3, 3),
+                            textcoords="offset points",
+                        )
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel(xlabel, fontsize=8)
+            ax.set_ylabel(
+                ("1 - SSIM" if metric == "ssim_loss" else "MAE") + f" at {pixels} px", fontsize=8
+            )
+            ax.tick_params(labelsize=7)
+            ax.grid(True, which="both", alpha=0.2)
+    axes[0][0].legend(fontsize=7)
+    n = {k: len([m for m in table["materials"].values() if m["reference"] == k]) for k in agg}
+    fig.suptitle(
+        f"Speed against accuracy: median over materials (bars: quartiles), {n}; "
+        f"triangles: analytic fits",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return agg
+
+
+def per_material(table: dict, costs: dict, path: Path) -> None:
+    plt = _plt()
+    mats = sorted(table["materials"].items(), key=lambda kv: (kv[1]["reference"], kv[0]))
+    cols = 5
+    rows = -(-len(mats) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.6 * rows), squeeze=False)
+    key = "gl_ms" if any(c["gl_ms"] is not None for c in costs.values()) else "memory_bytes"
+    order = [n for n in cost_order(costs) if costs[n][key] is not None]
+    for ax, (name, m) in zip(axes.flat, mats):
+        sizes = sorted({int(s) for c in m["candidates"].values() for s in c["scores"]})
+        for px in sizes:
+            pts = [
+                (
+                    costs[n][key],
+                    max(losses_at(m["candidates"][n]["scores"], px, "all")[0], FLOOR),
+                    n,
+                )
+                for n in order
+                if n in m["candidates"]
+            ]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], ".", label=f"{px} px", ms=5)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(
+            f"{name} ({'RGL data' if m['reference'] != 'teacher' else 'teacher'})", fontsize=7
+        )
+        ax.tick_params(labelsize=6)
+        ax.grid(True, which="both", alpha=0.2)
+    for ax in list(axes.flat)[len(mats) :]:
+        ax.axis("off")
+    axes[0][0].legend(fontsize=6)
+    xl = "moderngl shading ms / 256x256 frame" if key == "gl_ms" else "memory bytes"
+    fig.suptitle(
+        f"1 - SSIM (y, worse of directional/environment) against {xl} (x), per "
+        "material; each size a colour",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_all(table: dict, costs_doc: dict | None, gl_doc: dict | None, res: Path) -> list[Path]:
+    from training.formats.errors import atomic_write_text
+
+    costs = candidate_costs(costs_doc, gl_doc)
+    res.mkdir(parents=True, exist_ok=True)
+    p1, p2, pj = (
+        res / "speed_accuracy.png",
+        res / "speed_accuracy_materials.png",
+        res / "speed_accuracy.json",
+    )
+    agg = speed_accuracy(table, costs, p1)
+    per_material(table, costs, p2)
+    doc = {
+        "pixels": AGG_PIXELS,
+        "lighting": "all (worse of directional and environment)",
+        "costs": costs,
+        "aggregate": agg,
+        "gl_renderer": (gl_doc or {}).get("renderer"),
+        "command": "nbrdf bench",
+    }
+    atomic_write_text(pj, json.dumps(doc, indent=1) + "\n")
+    return [p1, p2, pj]

@@ -1,0 +1,91 @@
+"""Savings of LOD selection on the sample scene: for a few (pixels, budget) settings, every
+material of the table gets the selector's choice; totals of shading cost (moderngl ms per
+256 x 256 frame, summed over materials, so the ratio is the one for equal-sized objects) and
+of memory, against always using the 675-weight network. JSON + PNG under
+``benchmarks/results/lod_savings.*``."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+
+from training.lod.candidates import FULL
+from training.lod.selector import candidate_costs, choose
+
+SETTINGS = ((32, 0.02), (64, 0.01), (64, 0.005), (128, 0.005), (256, 0.002), (256, 0.0005))
+"""(pixels, budget = largest SSIM loss) pairs of the report"""
+
+
+def report(table: dict, costs: dict, settings=SETTINGS, lighting: str = "all") -> dict:
+    names = sorted(table["materials"])
+    full = costs[FULL]
+    rows = []
+    for px, budget in settings:
+        picks = {n: choose(n, table["materials"][n], px, budget, lighting, costs) for n in names}
+        chosen = [p["choice"]["candidate"] for p in picks.values()]
+        gl = [costs[c]["gl_ms"] for c in chosen]
+        row = {
+            "pixels": px,
+            "budget": budget,
+            "lighting": lighting,
+            "counts": dict(Counter(chosen)),
+            "memory_bytes": sum(costs[c]["memory_bytes"] for c in chosen),
+            "memory_bytes_full": full["memory_bytes"] * len(names),
+            "choices": {n: c for n, c in zip(names, chosen)},
+        }
+        row["memory_ratio"] = row["memory_bytes"] / row["memory_bytes_full"]
+        if all(v is not None for v in gl) and full["gl_ms"]:
+            row["gl_ms"] = sum(gl)
+            row["gl_ms_full"] = full["gl_ms"] * len(names)
+            row["gl_ratio"] = row["gl_ms"] / row["gl_ms_full"]
+        rows.append(row)
+    return {"materials": len(names), "settings": rows}
+
+
+def chart(doc: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = doc["settings"]
+    labels = [f"{r['pixels']} px\n<= {r['budget']:g}" for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    x = range(len(rows))
+    axes[0].bar(
+        [i - 0.2 for i in x],
+        [r.get("gl_ratio", float("nan")) for r in rows],
+        0.4,
+        label="shading time",
+    )
+    axes[0].bar([i + 0.2 for i in x], [r["memory_ratio"] for r in rows], 0.4, label="memory")
+    axes[0].axhline(1.0, color="k", lw=0.8)
+    axes[0].set_xticks(list(x), labels, fontsize=7)
+    axes[0].set_ylabel("scene total / always 675 weights")
+    axes[0].legend(fontsize=7)
+    axes[0].set_title(f"Scene of {doc['materials']} materials", fontsize=9)
+    names = sorted({c for r in rows for c in r["counts"]})
+    bottom = [0] * len(rows)
+    for n in names:
+        v = [r["counts"].get(n, 0) for r in rows]
+        axes[1].bar(list(x), v, bottom=bottom, label=n)
+        bottom = [a + b for a, b in zip(bottom, v)]
+    axes[1].set_xticks(list(x), labels, fontsize=7)
+    axes[1].set_ylabel("materials")
+    axes[1].legend(fontsize=6, ncol=2)
+    axes[1].set_title("Chosen model per setting (budget: largest 1 - SSIM)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write(table: dict, costs_doc: dict | None, gl_doc: dict | None, res: Path) -> list[Path]:
+    from training.formats.errors import atomic_write_text
+
+    doc = report(table, candidate_costs(costs_doc, gl_doc))
+    doc["command"] = "nbrdf bench"
+    pj, pp = res / "lod_savings.json", res / "lod_savings.png"
+    atomic_write_text(pj, json.dumps(doc, indent=1) + "\n")
+    chart(doc, pp)
+    return [pj, pp]

@@ -36,6 +36,14 @@ RECIPES = {
         batch_size=2048, lr=3e-3, max_epochs=20, patience=None, init="glorot"
     ),
     "oc_b512_1e-3_e10": dict(batch_size=512, lr=1e-3, max_epochs=10, patience=None),
+    "default": dict(),
+    "default_mixed": dict(sampling="mixed"),
+    "haze0.001": dict(haze_eps=0.001),
+    "haze0.01": dict(haze_eps=0.01),
+    "haze0.001_w0.5": dict(haze_eps=0.001, haze_weight=0.5),
+    "noh": dict(haze_eps=None),
+    "default_seed1": dict(seed=1),
+    "default_seed2": dict(seed=2),
     "smoke": dict(batch_size=65536, lr=1e-2, max_epochs=1, patience=None),
     "hemi_oc_b2048_3e-3_e20": dict(
         batch_size=2048, lr=3e-3, max_epochs=20, patience=None, sampling="hemisphere"
@@ -66,7 +74,7 @@ def prepare(cache: Path, paths: list[str]) -> None:
         print("prepared", src.name, flush=True)
 
 
-def _set(f: np.ndarray, sampling: str, n: int, seed: int):
+def _set(f: np.ndarray, sampling: str, n: int, seed: int, keep: int | None = None):
     import torch
 
     from training.conventions import directions_to_network_input
@@ -74,7 +82,7 @@ def _set(f: np.ndarray, sampling: str, n: int, seed: int):
     from training.fit.sampling import sample_directions
 
     wi, wo = sample_directions(n, sampling, seed)
-    f = f.astype(np.float64)
+    wi, wo, f = wi[:keep], wo[:keep], f[:keep].astype(np.float64)
     ok = np.isfinite(f).all(-1)
     wi, wo, f = wi[ok], wo[ok], f[ok]
     as32 = lambda a: torch.from_numpy(np.ascontiguousarray(a, dtype=np.float32))  # noqa: E731
@@ -94,8 +102,21 @@ def one(job: tuple[str, str, str]) -> dict:
     data = np.load(npz)
     opts = dict(RECIPES[recipe])
     cfg = FitConfig(progress=False, device=device, **opts)
-    train = _set(data[f"f_{cfg.sampling}"], cfg.sampling, cfg.samples, cfg.seed)
-    held = _set(data["f_holdout"], "rusinkiewicz", cfg.holdout, cfg.seed + 1_000_003)
+    data_seed = 0  # the cache was sampled with FitConfig().seed
+    if cfg.sampling == "mixed":  # regenerate from the two cached halves
+        from training.fit.dataset import TrainingSet
+
+        half = cfg.samples // 2
+        a = _set(data["f_rusinkiewicz"], "rusinkiewicz", cfg.samples, data_seed, half)
+        b = _set(data["f_hemisphere"], "hemisphere", cfg.samples, data_seed, half)
+        train = TrainingSet(
+            *(torch.cat([getattr(a, k), getattr(b, k)]) for k in ("x", "cos_i", "target")),
+            np.concatenate([a.wi, b.wi]),
+            np.concatenate([a.wo, b.wo]),
+        )
+    else:
+        train = _set(data[f"f_{cfg.sampling}"], cfg.sampling, cfg.samples, data_seed)
+    held = _set(data["f_holdout"], "rusinkiewicz", cfg.holdout, data_seed + 1_000_003)
     res = fit_sets([train], [held], cfg)
     model = res.model().to_weights()
     proto = ProtocolConfig(size=96)
@@ -119,7 +140,8 @@ def run(cache: Path, out: Path, jobs: int, recipes: list[str], device: str) -> N
         (str(p), r, device)
         for p in sorted(cache.glob("*.npz"))
         for r in recipes
-        if f"f_{RECIPES[r].get('sampling', 'rusinkiewicz')}" in np.load(p).files
+        if f"f_{RECIPES[r].get('sampling', 'rusinkiewicz')}".replace("mixed", "hemisphere")
+        in np.load(p).files
     ]
     work.sort(key=lambda j: j[1] != "paper")  # the slow ones first
     results = []

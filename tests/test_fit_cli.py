@@ -41,6 +41,8 @@ def test_fit_options_reach_the_report(tmp_path):
         "3",
         "--threads",
         "1",
+        "--haze-eps",
+        "none",
     )
     assert rc == 0
     from training.formats import load_weights
@@ -51,8 +53,16 @@ def test_fit_options_reach_the_report(tmp_path):
     assert opts["sampling"] == "hemisphere" and opts["hidden"] == [8, 8] and opts["seed"] == 5
     assert opts["batch_size"] == 256 and opts["lr"] == 0.002 and opts["schedule"] == "cosine"
     assert opts["samples"] == 3000 and opts["max_epochs"] == 2 and opts["threads"] == 1
+    assert opts["haze_eps"] is None and rep["heldout_loss"] == rep["heldout_eq1"]
     assert rep["n_weights"] == 6 * 8 + 8 + 8 * 8 + 8 + 8 * 3 + 3
     assert rep["source_kind"] == "analytic" and len(rep["source_sha256"]) == 64
+    rc, out = _fit(
+        tmp_path, "lambert", "--haze-eps", "0.01", "--haze-weight", "0.5", name="h.nbrdf.json"
+    )
+    rep = json.loads((tmp_path / "h.fit.json").read_text())
+    assert rc == 0 and rep["options"]["haze_eps"] == 0.01 and rep["options"]["haze_weight"] == 0.5
+    assert "0.5 * mean |log(0.01 + f_true" in rep["loss"]
+    assert rep["heldout_loss"] > rep["heldout_eq1"]
 
 
 def test_fit_paper_recipe_and_anisotropic_flag(tmp_path):
@@ -95,7 +105,7 @@ def test_fit_from_merl_binary(tmp_path):
     rc, out = _fit(tmp_path, str(path), "--max-epochs", "4", "--batch-size", "512")
     assert rc == 0
     rep = json.loads((tmp_path / "out.fit.json").read_text())
-    assert rep["source_kind"] == "merl" and rep["heldout_loss"] < 0.1
+    assert rep["source_kind"] == "merl" and rep["heldout_eq1"] < 0.05
 
 
 @pytest.mark.parametrize(

@@ -36,11 +36,18 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     d = FitConfig()
     p.add_argument(
         "--sampling",
-        choices=["rusinkiewicz", "hemisphere"],
+        choices=["rusinkiewicz", "hemisphere", "mixed"],
         default=d.sampling,
         help="training directions: uniform Rusinkiewicz angles (the paper's adaptive "
-        "sampling, default) or uniform on both hemispheres",
+        "sampling, default), uniform on both hemispheres, or 'mixed' (half of each)",
     )
+    p.add_argument(
+        "--haze-eps",
+        default="default",
+        help=f"add the haze term w * |log(eps + f_true cos) - log(eps + f_pred cos)| to Eq. 1 "
+        f"(default eps {d.haze_eps}); 'none' for the paper's Eq. 1 alone",
+    )
+    p.add_argument("--haze-weight", type=float, default=d.haze_weight)
     p.add_argument(
         "--samples",
         type=_positive_int,
@@ -95,6 +102,19 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data-dir", type=Path, default=None, help="for library material names")
 
 
+def _haze(text: str) -> float | None:
+    from training.fit.config import FitConfig
+
+    if text == "default":
+        return FitConfig().haze_eps
+    if text.lower() == "none":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"--haze-eps wants a number or 'none', got {text!r}") from None
+
+
 def config_from_args(args):
     from training.fit.config import PAPER_RECIPE, FitConfig
 
@@ -104,6 +124,8 @@ def config_from_args(args):
         samples=samples,
         holdout=min(50_000, max(2_000, samples // 4)),
         hidden=tuple(args.hidden),
+        haze_eps=_haze(args.haze_eps),
+        haze_weight=args.haze_weight,
         anisotropic=args.anisotropic,
         seed=args.seed,
         device=args.device,

@@ -1,11 +1,13 @@
-"""``nbrdf bench-fit speed``: time per material of the paper's recipe and of the recommended
-recipe, run by the same code on the same training and held-out sets, and the time the
-recommended recipe needs to reach the paper recipe's final held-out loss.
+"""``nbrdf bench-fit speed``: the paper's recipe (Adam, batch 512, lr 5e-4, constant, Keras
+init) against the recommended optimiser recipe, run by the same code on the same training and
+held-out sets, both on the paper's loss (Eq. 1 alone: this compares optimisers, not losses),
+plus the recommended default (with the haze term) for its wall time.
 
-Honesty rules: the paper recipe runs its full 100 epochs unless ``--paper-epochs`` is given,
-in which case its time is extrapolated linearly to 100 epochs and the result says so
-(``paper_extrapolated``); its loss is then the loss after the epochs run (a conservative
-target: the real 100-epoch loss would be lower)."""
+Speed-up = (paper recipe's seconds for the epochs it ran) / (seconds the recommended recipe
+needs to reach the paper recipe's final held-out loss). When ``--paper-epochs`` is below 100
+the paper recipe is cut short: the comparison is then to the loss it reached in those epochs
+(``paper_epochs_run``), and the 100-epoch time is only a linear extrapolation
+(``paper_seconds_100_extrapolated``), reported as such."""
 
 from __future__ import annotations
 

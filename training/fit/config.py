@@ -15,6 +15,15 @@ class FitConfig:
     sampling: str = "rusinkiewicz"
     """'rusinkiewicz' (uniform Rusinkiewicz angles, the paper's adaptive sampling) or
     'hemisphere' (wi, wo uniform in solid angle)"""
+    haze_eps: float | None = 1e-3
+    """None: the loss is the paper's Eq. 1 alone. A value eps adds the "haze term"
+    haze_weight * mean |log(eps + f_true cos) - log(eps + f_pred cos)|, which weighs relative
+    errors of dim values (the diffuse haze that decides SSIM after gamma 2.2) more"""
+    haze_weight: float = 1.0
+    """weight of the haze term"""
+    haze_start: float = 0.3
+    """the haze term is off for this fraction of max_epochs (Eq. 1 alone first catches the
+    specular peak), then ramps up linearly over the next 0.2; held-out always uses full weight"""
     samples: int = 800_000
     """training direction pairs (the paper: 8e5; anisotropic fits: use 5x)"""
     holdout: int = 50_000
@@ -23,7 +32,7 @@ class FitConfig:
     """hidden layer widths; (21, 21) is the paper's 675-weight network"""
     anisotropic: bool = False
     """keep phi_h in the network input and sample it ("hd6-aniso")"""
-    max_epochs: int = 15
+    max_epochs: int = 20
     """upper bound on passes over the training set"""
     batch_size: int = 1024
     """pairs per optimiser step"""
@@ -70,6 +79,8 @@ class FitConfig:
         need(1 <= self.max_epochs <= 10_000, "max_epochs must be in [1, 10000]")
         need(1 <= self.batch_size <= 10_000_000, "batch_size must be in [1, 1e7]")
         need(0 < self.lr < 10, "lr must be in (0, 10)")
+        need(self.haze_eps is None or 1e-8 <= self.haze_eps <= 1.0, "haze_eps: [1e-8, 1]")
+        need(0 <= self.haze_weight <= 100, "haze_weight must be in [0, 100]")
         need(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}")
         need(self.init in INITS, f"init must be one of {INITS}")
         need(self.patience is None or self.patience >= 1, "patience must be >= 1 or None")

@@ -62,12 +62,24 @@ def make_report(result: FitResult, cfg: FitConfig, source, index: int = 0, **mor
         "seconds": round(result.seconds, 3),
         "train_loss": result.train_loss[index],
         "heldout_loss": result.heldout_loss[index],
-        "loss": "mean |log(1 + f_true cos_i) - log(1 + f_pred cos_i)| (paper Eq. 1)",
+        "heldout_eq1": result.heldout_eq1[index],
+        "loss": "Eq. 1: mean |log(1 + f_true cos_i) - log(1 + f_pred cos_i)|"
+        + (
+            ""
+            if cfg.haze_eps is None
+            else f" + {cfg.haze_weight:g} * mean |log({cfg.haze_eps:g} + f_true cos_i) - "
+            f"log({cfg.haze_eps:g} + f_pred cos_i)|"
+        ),
         "options": cfg.to_dict(),
         "hidden": list(result.hidden),
         "n_weights": int(result.flat.shape[1]),
         "history": [
-            {**h, "train": h["train"][index], "heldout": h["heldout"][index]}
+            {
+                **h,
+                "train": h["train"][index],
+                "heldout": h["heldout"][index],
+                "heldout_eq1": h["heldout_eq1"][index],
+            }
             for h in result.history
         ],
         "machine": {"python": platform.python_version(), "cpu": platform.processor() or ""},

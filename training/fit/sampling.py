@@ -4,7 +4,8 @@
 phi_d uniform in [0, 2 pi) (both reciprocal halves), phi_h = 0 for isotropic fits and uniform
 in [0, 2 pi) for anisotropic ones. Uniform angles crowd samples near the specular direction
 (small theta_h), where measured lobes live. ``hemisphere``: wi and wo independently uniform in
-solid angle on the upper hemisphere (the paper's "uniform sampling" of Table 1).
+solid angle on the upper hemisphere (the paper's "uniform sampling" of Table 1). ``mixed``:
+half of the pairs from each (our variant: the diffuse haze far from the lobe gets more samples).
 
 Pairs with a direction at or below the horizon (cos <= 1e-4) are rejected and redrawn, so
 every sampler returns exactly ``n`` valid pairs.
@@ -18,7 +19,7 @@ import numpy as np
 
 from training.conventions import angles_to_directions
 
-SAMPLINGS = ("rusinkiewicz", "hemisphere")
+SAMPLINGS = ("rusinkiewicz", "hemisphere", "mixed")
 MIN_COS = 1e-4
 
 
@@ -49,6 +50,10 @@ def sample_directions(
         raise ValueError(f"unknown sampling {sampling!r}; choose one of {', '.join(SAMPLINGS)}")
     if n < 1:
         raise ValueError(f"number of samples must be >= 1, got {n}")
+    if sampling == "mixed":
+        a = sample_directions(n - n // 2, "rusinkiewicz", seed, anisotropic)
+        b = sample_directions(n // 2, "hemisphere", seed + 17, anisotropic)
+        return np.concatenate([a[0], b[0]]), np.concatenate([a[1], b[1]])
     draw = _rusinkiewicz if sampling == "rusinkiewicz" else _hemisphere
     rng = np.random.default_rng(seed)
     wis, wos, have = [], [], 0

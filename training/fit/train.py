@@ -30,6 +30,24 @@ def eq1_loss(pred_fr: Tensor, cos_i: Tensor, target: Tensor) -> Tensor:
     return (torch.log1p(pred_fr * cos_i) - target).abs()
 
 
+def objective(
+    pred_fr: Tensor,
+    cos_i: Tensor,
+    target: Tensor,
+    haze: Tensor | None,
+    cfg: FitConfig,
+    ramp: float = 1.0,
+) -> tuple[Tensor, Tensor]:
+    """(training objective (K,), Eq. 1 (K,)) for (K, N, 3) predictions; ``haze`` (K, N, 3) =
+    log(haze_eps + f_true cos) or None (then the objective is Eq. 1)."""
+    fc = pred_fr * cos_i
+    eq1 = (torch.log1p(fc) - target).abs().mean((1, 2))
+    if haze is None:
+        return eq1, eq1
+    term = (torch.log(cfg.haze_eps + fc) - haze).abs().mean((1, 2))
+    return eq1 + ramp * cfg.haze_weight * term, eq1
+
+
 def init_flat(k: int, hidden: Sequence[int], init: str, seed: int) -> Tensor:
     """(K, P) initial weights, deterministic for ``seed``."""
     gen = torch.Generator().manual_seed(int(seed))
@@ -65,7 +83,10 @@ class FitResult:
     train_loss: list[float]
     """per material, the training loss of the kept epoch (running mean over its batches)"""
     heldout_loss: list[float]
-    """per material, the held-out loss of the kept weights"""
+    """per material, the held-out training objective of the kept weights (= Eq. 1 without a
+    haze term); the kept weights are those with the lowest value"""
+    heldout_eq1: list[float]
+    """per material, the held-out Eq. 1 loss of the kept weights"""
     seconds: float
     """wall time of the loop (excludes building the training sets)"""
     stopped: str
@@ -90,13 +111,22 @@ def _stack(sets: Sequence[TrainingSet], device: str) -> tuple[Tensor, Tensor, Te
     return x, c, t
 
 
-def _heldout(flat: Tensor, hidden, hx: Tensor, hc: Tensor, ht: Tensor) -> Tensor:
+def _haze_target(t: Tensor, cfg: FitConfig) -> Tensor | None:
+    """log(eps + f cos) from the stored log(1 + f cos), or None without a haze term."""
+    return None if cfg.haze_eps is None else torch.log(cfg.haze_eps + torch.expm1(t))
+
+
+def _heldout(flat: Tensor, hidden, hx, hc, ht, hh, cfg: FitConfig) -> tuple[Tensor, Tensor]:
+    """(objective (K,), Eq. 1 (K,)) on the held-out set, in chunks."""
     with torch.no_grad():
-        out = []
-        for s in range(0, hx.shape[1], 65536):
-            raw = batched_raw(unflatten(flat, hidden), hx[:, s : s + 65536])
-            out.append(eq1_loss(expm1_relu(raw), hc[:, s : s + 65536], ht[:, s : s + 65536]))
-        return torch.cat(out, 1).mean((1, 2))
+        obj, eq1, n = 0.0, 0.0, hx.shape[1]
+        for s in range(0, n, 65536):
+            sl = slice(s, s + 65536)
+            pred = expm1_relu(batched_raw(unflatten(flat, hidden), hx[:, sl]))
+            a, b = objective(pred, hc[:, sl], ht[:, sl], None if hh is None else hh[:, sl], cfg)
+            w = hx[:, sl].shape[1] / n
+            obj, eq1 = obj + a * w, eq1 + b * w
+        return obj, eq1
 
 
 def _scheduler(opt, cfg: FitConfig, steps_per_epoch: int):
@@ -126,6 +156,7 @@ def fit_sets(
     k, hidden, dev = len(train), tuple(cfg.hidden), cfg.device
     x, c, t = _stack(train, dev)
     hx, hc, ht = _stack(heldout, dev)
+    th, hh = _haze_target(t, cfg), _haze_target(ht, cfg)
     n = x.shape[1]
     p0 = init if init is not None else init_flat(k, hidden, cfg.init, cfg.seed)
     if p0.shape != (k, n_weights(hidden)):
@@ -138,7 +169,7 @@ def fit_sets(
     steps = math.ceil(n / bs)
     sched = _scheduler(opt, cfg, steps)
     gen = torch.Generator().manual_seed(cfg.seed + 7)
-    best = _heldout(flat.detach(), hidden, hx, hc, ht)
+    best, best_eq1 = _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg)
     best_flat, best_epoch = flat.detach().clone(), [0] * k
     best_train = [float("nan")] * k
     stall, history, stopped = np.zeros(k, dtype=int), [], "max_epochs"
@@ -147,11 +178,15 @@ def fit_sets(
     epoch = 0
     for epoch in bar:
         perm = torch.randperm(n, generator=gen).to(dev)
+        progress = (epoch - 1) / cfg.max_epochs
+        ramp = min(1.0, max(0.0, (progress - cfg.haze_start) / 0.2))
         run = torch.zeros(k, device=dev)
         for s in range(0, n, bs):
             idx = perm[s : s + bs]
             raw = batched_raw(unflatten(flat, hidden), x[:, idx])
-            per = eq1_loss(expm1_relu(raw), c[:, idx], t[:, idx]).mean((1, 2))  # (K,)
+            per, _ = objective(
+                expm1_relu(raw), c[:, idx], t[:, idx], None if th is None else th[:, idx], cfg, ramp
+            )  # (K,)
             opt.zero_grad(set_to_none=True)
             per.sum().backward()
             opt.step()
@@ -159,7 +194,7 @@ def fit_sets(
                 sched.step()
             run += per.detach() * len(idx)
         train_loss = (run / n).cpu()
-        held = _heldout(flat.detach(), hidden, hx, hc, ht).cpu()
+        held, held_eq1 = (v.cpu() for v in _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg))
         better = held < best.cpu() * (1 - cfg.min_delta)
         improved = held < best.cpu()
         with torch.no_grad():
@@ -167,6 +202,7 @@ def fit_sets(
         for j in range(k):
             if improved[j]:
                 best_epoch[j], best_train[j] = epoch, float(train_loss[j])
+        best_eq1 = torch.where(improved, held_eq1, best_eq1.cpu())
         best = torch.minimum(best.cpu(), held)
         stall = np.where(better.numpy(), 0, stall + 1)
         elapsed = time.perf_counter() - t0
@@ -176,6 +212,7 @@ def fit_sets(
                 "seconds": round(elapsed, 3),
                 "train": [float(v) for v in train_loss],
                 "heldout": [float(v) for v in held],
+                "heldout_eq1": [float(v) for v in held_eq1],
                 "lr": float(opt.param_groups[0]["lr"]),
             }
         )
@@ -200,6 +237,7 @@ def fit_sets(
         best_epoch=best_epoch,
         train_loss=best_train,
         heldout_loss=[float(v) for v in best],
+        heldout_eq1=[float(v) for v in best_eq1],
         seconds=time.perf_counter() - t0,
         stopped=stopped,
         history=history,

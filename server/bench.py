@@ -206,6 +206,31 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def markdown(result: dict) -> str:
+    """The table for docs/benchmarks.md (section Server)."""
+    rows = ["| measure | p50 ms | p99 ms | requests | errors | goal |", "|---|---|---|---|---|---|"]
+
+    def row(label: str, r: dict, goal: str) -> None:
+        rows.append(f"| {label} | {r['p50_ms']} | {r['p99_ms']} | {r['requests']} | "
+                    f"{r['errors']} | {goal} |")  # fmt: skip
+
+    for key, r in result.get("decode", {}).items():
+        row(f"`{key}`, 1 client", r, "p50 <= 5")
+    if "render256" in result:
+        n = result["clients"]
+        row(f"`GET /api/render` 256 px, {n} clients, cache off",
+            result["render256"]["GET /api/render 256"], "p50 <= 30, p99 <= 100")  # fmt: skip
+    for key, r in result.get("mixed", {}).items():
+        row(f"mixed load, {result['clients']} clients: `{key}`", r, "")
+    for key, label in (("ratio", "GL only"), ("ratio_http", "whole request")):
+        if key in result:
+            r = result[key]
+            rows.append(f"| NBRDF / GGX 256 px render time, {label} | {r['nbrdf_ms_p50']} / "
+                        f"{r['ggx_ms_p50']} = **{r['ratio']}** | | {r['repeats']} each | | "
+                        "<= 1.35 |")  # fmt: skip
+    return "\n".join(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="nbrdf bench-server", description=__doc__.split("\n")[0])
     from server.cli import add_bench_arguments
@@ -280,6 +305,7 @@ def run(args) -> int:
     keys = ("decode", "render256", "ratio", "ratio_http")
     print(json.dumps({k: result[k] for k in keys if k in result},
                      indent=1))  # fmt: skip
+    print(markdown(result))
     print(f"wrote {args.out} and {args.out.with_suffix('.png')}")
     return 0
 

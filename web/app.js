@@ -43,8 +43,9 @@ function syncUrl() {
   if (app.view === "material" && app.material?.name) q.set("material", app.material.name);
   if (app.view === "compare" && app.compare.name) { q.set("view", "compare"); q.set("material", app.compare.name); }
   if (app.view === "interpolate") {
-    const { a, b } = app.interp.names;
+    const { a, b, c } = app.interp.names;
     if (a && b) { q.set("a", a); q.set("b", b); q.set("t", String(app.interp.t)); }
+    if (a && b && c) { q.set("c", c); q.set("s", String(app.interp.s)); }
   }
   const url = q.size ? `/?${q}` : "/";
   if (url !== location.pathname + location.search) history.replaceState(null, "", url);
@@ -57,10 +58,10 @@ async function openMaterial(name) {
   syncUrl();
 }
 
-/** @param {string} a @param {string} b @param {number} t */
-async function openInterpolation(a, b, t) {
+/** @param {string} a @param {string} b @param {number} t @param {string} [c] @param {number} [s] */
+async function openInterpolation(a, b, t, c = "", s = 0) {
   showView("interpolate");
-  await app.interp.load(a, b, t);
+  await app.interp.load(a, b, t, c, s);
   syncUrl();
 }
 
@@ -115,7 +116,10 @@ async function loadMaterials() {
 async function route() {
   const q = new URLSearchParams(location.search);
   const t = Number(q.get("t") ?? 0.5);
-  if (q.get("a") && q.get("b")) await openInterpolation(/** @type {string} */ (q.get("a")), /** @type {string} */ (q.get("b")), Number.isFinite(t) ? t : 0.5);
+  const s = Number(q.get("s") ?? 0);
+  if (q.get("a") && q.get("b")) {
+    await openInterpolation(/** @type {string} */ (q.get("a")), /** @type {string} */ (q.get("b")), Number.isFinite(t) ? t : 0.5, q.get("c") ?? "", Number.isFinite(s) ? s : 0);
+  }
   else if (q.get("material") && q.get("view") === "compare") await openCompare(/** @type {string} */ (q.get("material")));
   else if (q.get("material")) await openMaterial(/** @type {string} */ (q.get("material")));
   else showView("map");

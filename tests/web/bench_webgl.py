@@ -5,7 +5,8 @@
   first draw after compiling (compile + JIT) and the steady frame time at 256 and 512 pixels;
 - a slider step in the interpolation view (input event -> new image on the canvas), direct
   weight interpolation (in the browser) and, where the server has the bundle, latent space
-  (POST /api/interpolate + decode + upload + draw);
+  (POST /api/interpolate + decode + upload + draw); also the same work called directly
+  (weights -> upload -> half-resolution draw -> GPU done), without the browser's frame loop;
 - a light-drag step in the material view (baked weights), and a draw plus the next animation
   frame (the browser presenting it) against two idle animation frames.
 
@@ -80,6 +81,24 @@ PRESENT_JS = """async (n) => {
     const t0 = performance.now();
     await new Promise((r) => requestAnimationFrame(() => { v.drawNow(); r(); }));
     await frame();
+    out.push(performance.now() - t0);
+  }
+  return out;
+}"""
+
+
+WORK_JS = """async ([a, b, space, values]) => {
+  const api = await import('/api.js'); const P = await import('/gl/pack.js');
+  const ip = window.nbrdf.interp;
+  const view = space === 'latent' ? ip.latentView : ip.weightView;
+  const [wa, wb] = [await api.weights(a), await api.weights(b)];
+  const out = [];
+  for (const t of values) {
+    const t0 = performance.now();
+    const nb = space === 'latent' ? (await api.interpolate(a, b, t, 'latent')).nbrdf[0]
+                                  : P.lerpWeights(wa, wb, t);
+    view.setMaterial(nb, 'bench@' + t, {preview: true});
+    view.drawNow();
     out.push(performance.now() - t0);
   }
   return out;
@@ -182,6 +201,12 @@ def main(argv: list[str] | None = None) -> int:
                 }
             else:
                 out["slider_step_latent"] = "not measured: the server has no autoencoder bundle"
+            spaces = (
+                ["weights", "latent"] if health.get("loaded", {}).get("bundle") else ["weights"]
+            )
+            for space in spaces:
+                work = page.evaluate(WORK_JS, [a, b, space, values])
+                out[f"slider_step_{space}"]["work only (no compositor)"] = _summary(work)
             page.goto(f"{url}/?material={b}", wait_until="commit")
             page.wait_for_function(
                 "(document.querySelector('#sphere').dataset.variant || '') === 'baked'"

@@ -146,6 +146,18 @@ def test_deep_links(open_page):
     if not p.page.is_checked("#interp-show-weights"):
         p.page.check("#interp-show-weights")
     rendered(p.page, "#interp-weights", f"{A}~{B}@0.3:weights")
+    # three materials, barycentric: s = 1 is all C
+    c = "bluebook"
+    p.open(f"/?a={A}&b={B}&t=0.3&c={c}&s=1", map_ready=False)
+    assert p.page.locator("#interp-s").is_visible()
+    assert "C 1.00" in p.page.inner_text("#interp-bary")
+    if not p.page.is_checked("#interp-show-weights"):
+        p.page.check("#interp-show-weights")
+    rendered(p.page, "#interp-weights", f"{A}~{B}@0.3~{c}@1:weights")
+    size = p.page.evaluate("document.querySelector('#interp-weights').width")
+    got = read_canvas(p.page, "#interp-weights").astype(float)
+    assert np.abs(got - webgl_render(p.page, c, size, "texture")).max() <= 1
+    assert "c=bluebook" in p.page.evaluate("location.search")
     # an unknown material: the error is shown in the page, nothing crashes
     p.page.goto(p.server + "/?material=no-such-material", wait_until="commit")
     p.page.wait_for_function("document.body.dataset.ready === '1'")

@@ -3,7 +3,9 @@
  * Interpolation between two materials A and B: the slider t decodes through /api/interpolate
  * in latent space (left sphere) and, beside it, interpolates the weights directly in the
  * browser (right sphere), so the difference shows; a strip of N steps below.
- * The URL mirrors the state: /?a=NAME&b=NAME&t=0.3.
+ * With a third material C and the slider s: barycentric (1 - s)(1 - t) A + (1 - s) t B + s C
+ * (latent: the A-B latent at t, then towards C's latent by s, both through /api/interpolate).
+ * The URL mirrors the state: /?a=NAME&b=NAME&t=0.3 (&c=NAME&s=0.2).
  */
 import * as api from "../api.js";
 import { lerpWeights } from "../gl/pack.js";
@@ -31,13 +33,19 @@ export class InterpolateView {
     this.stripRenderer = new SphereRenderer(stripCanvas, mlp, { variant: "texture" });
     /** @type {Nbrdf | null} */ this.a = null;
     /** @type {Nbrdf | null} */ this.b = null;
+    /** @type {Nbrdf | null} */ this.c = null;
     this.t = 0.5;
+    this.s = 0;
     this.latentOk = true;
     this.seq = 0;
     /** the t of the image shown in each panel (for tests and the caption) */
     this.shown = { latent: NaN, weights: NaN };
     $("interp-t").addEventListener("input", () => this.setT(+$("interp-t").value));
-    $("interp-form").addEventListener("submit", (/** @type {Event} */ ev) => { ev.preventDefault(); this.load($("interp-a").value.trim(), $("interp-b").value.trim(), this.t); });
+    $("interp-s").addEventListener("input", () => this.setS(+$("interp-s").value));
+    $("interp-form").addEventListener("submit", (/** @type {Event} */ ev) => {
+      ev.preventDefault();
+      this.load($("interp-a").value.trim(), $("interp-b").value.trim(), this.t, $("interp-c").value.trim(), this.s);
+    });
     $("interp-show-weights").addEventListener("change", () => this._showWeights($("interp-show-weights").checked));
     $("interp-open").addEventListener("click", () => this.latentView.renderer.material && this.opts.onOpen(this.latentView.renderer.material, this.latentView.key));
   }
@@ -51,31 +59,55 @@ export class InterpolateView {
 
   _weights() {
     if (!this.a || !this.b || $("interp-weights-panel").hidden) return;
-    const { a, b } = this.names;
-    this.weightView.setMaterial(lerpWeights(this.a, this.b, this.t), `${a}~${b}@${this.t}:weights`, { preview: true });
+    let nb = lerpWeights(this.a, this.b, this.t);
+    if (this.c) nb = lerpWeights(nb, this.c, this.s);
+    this.weightView.setMaterial(nb, `${this._key()}:weights`, { preview: true });
     this.shown.weights = this.t;
   }
 
   get names() {
-    return { a: $("interp-a").value.trim(), b: $("interp-b").value.trim() };
+    return { a: $("interp-a").value.trim(), b: $("interp-b").value.trim(), c: this.c ? $("interp-c").value.trim() : "" };
   }
 
-  /** @param {string} a @param {string} b @param {number} t */
-  async load(a, b, t) {
+  /** The key of what is shown: "a~b@t", with C "a~b@t~c@s". */
+  _key() {
+    const { a, b, c } = this.names;
+    return c ? `${a}~${b}@${this.t}~${c}@${this.s}` : `${a}~${b}@${this.t}`;
+  }
+
+  /**
+   * @param {string} a @param {string} b @param {number} t
+   * @param {string} [c] optional third material @param {number} [s] its share
+   */
+  async load(a, b, t, c = "", s = 0) {
     $("interp-a").value = a;
     $("interp-b").value = b;
+    $("interp-c").value = c;
     note($("interp-note"), "");
     try {
-      const [wa, wb] = await busy($("interp-view"), Promise.all([api.weights(a), api.weights(b)]));
+      const [wa, wb, wc] = await busy($("interp-view"), Promise.all([api.weights(a), api.weights(b), c ? api.weights(c) : null]));
       this.a = wa;
       this.b = wb;
+      this.c = wc;
     } catch (e) {
       note($("interp-note"), `cannot load the endpoints: ${message(e)}`, "error");
       return;
     }
+    $("interp-s-label").hidden = !this.c;
+    this.s = this.c ? Math.min(1, Math.max(0, s)) : 0;
+    $("interp-s").value = String(this.s);
+    $("interp-s-out").textContent = this.s.toFixed(2);
     this.latentOk = true;
     this.setT(t);
     this.strip();
+  }
+
+  /** @param {number} s share of C */
+  setS(s) {
+    this.s = Math.min(1, Math.max(0, s));
+    $("interp-s").value = String(this.s);
+    $("interp-s-out").textContent = this.s.toFixed(2);
+    this.setT(this.t);
   }
 
   /** @param {number} t */
@@ -84,20 +116,27 @@ export class InterpolateView {
     $("interp-t").value = String(this.t);
     $("interp-t-out").textContent = this.t.toFixed(2);
     if (!this.a || !this.b) return;
-    const { a, b } = this.names;
+    const { a, b, c } = this.names;
+    const [wa, wb, wc] = [(1 - this.s) * (1 - this.t), (1 - this.s) * this.t, this.s];
+    $("interp-bary").textContent = c ? `weights A ${wa.toFixed(2)} · B ${wb.toFixed(2)} · C ${wc.toFixed(2)}` : "";
     this._weights();
     this.opts.onChange();
-    this._latent(a, b, this.t);
+    this._latent(a, b, this.t, c, this.s);
   }
 
-  /** Decode through the server; the newest request wins. @param {string} a @param {string} b @param {number} t */
-  async _latent(a, b, t) {
+  /**
+   * Decode through the server; the newest request wins.
+   * @param {string} a @param {string} b @param {number} t @param {string} c @param {number} s
+   */
+  async _latent(a, b, t, c, s) {
     const seq = ++this.seq;
+    const key = this._key();
     try {
       if (!this.opts.features.bundle) throw new Error(this.opts.features.why);
-      const out = await api.interpolate(a, b, t, "latent");
+      let out = await api.interpolate(a, b, t, "latent");
+      if (c && out.latents) out = await api.interpolate(out.latents[0], c, s, "latent");
       if (seq !== this.seq) return;
-      this.latentView.setMaterial(out.nbrdf[0], `${a}~${b}@${t}`, { preview: true });
+      this.latentView.setMaterial(out.nbrdf[0], key, { preview: true });
       this.shown.latent = t;
       const flags = out.flags?.[0] ?? {};
       const warn = Object.entries(flags).filter(([, v]) => v === true).map(([k]) => k.replaceAll("_", " "));

@@ -42,6 +42,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--report", type=Path, default=Path("benchmarks/results/is_predictor.json"))
     tr.add_argument("--epochs", type=int, default=None)
     tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument(
+        "--loss",
+        choices=("variance", "mse"),
+        default="variance",
+        help="variance: minimise the label objective of the predicted parameters (default); "
+        "mse: regress the fitted labels",
+    )
+    tr.add_argument("--no-permutations", action="store_true", help="no RGB-order augmentation")
     tr.add_argument("--data-dir", type=Path, default=None)
     tr.set_defaults(func=cmd_train)
 

@@ -72,6 +72,8 @@ def render_progressive(
     done, images, seconds = 0, [], []
     elapsed = 0.0
     with torch.no_grad():
+        # untimed warm-up pass (allocator, first-call overheads) with its own generator
+        _pass(scene, flat, sampler, min(per_pass, 2), torch.Generator().manual_seed(seed + 7919))
         for level in levels:
             while done < level:
                 n = min(per_pass, level - done)

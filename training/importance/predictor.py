@@ -128,7 +128,14 @@ class Predictor:
             raise ValueError("latents contain NaN or Inf")
         with torch.no_grad():
             x = torch.from_numpy((z - self.latent_mean) / self.latent_std)
-            raw = self.model(x).double().numpy()
+            raw = self.model(x)
+            if self.state.get("loss") == "variance":  # the soft ranges it was trained with
+                tm = torch.tensor(self.target_mean, dtype=torch.float32)
+                ts = torch.tensor(self.target_std, dtype=torch.float32)
+                e, wp, al, wg = _params_from_raw(raw, tm, ts)
+                out = torch.stack([torch.log10(e), wp, torch.log10(al), wg], -1)
+                return out.double().numpy()
+            raw = raw.double().numpy()
         return raw * self.target_std + self.target_mean
 
     def predict(self, latents: np.ndarray) -> list[dict]:
@@ -176,3 +183,89 @@ def load_predictor(path: Path | None = None) -> Predictor:
         return Predictor(state)
     except Exception as e:  # noqa: BLE001 - any unreadable checkpoint is one clear error
         raise ValueError(f"cannot load the importance-sampling predictor {path}: {e}") from e
+
+
+def _params_from_raw(raw: Tensor, tm: Tensor, ts: Tensor) -> tuple[Tensor, ...]:
+    """Raw outputs (K, 4) in standardised target space -> (exponent, w_phong, alpha, w_ggx),
+    each (K,), softly kept inside the valid ranges (so gradients never vanish at a clip)."""
+    t = raw * ts + tm
+    lo_e, hi_e = math.log10(EXPONENT_CLIP[0]), math.log10(EXPONENT_CLIP[1])
+    lo_a, hi_a = math.log10(ALPHA_RANGE[0]), math.log10(ALPHA_RANGE[1])
+    log_e = lo_e + (hi_e - lo_e) * torch.sigmoid((t[:, 0] - (lo_e + hi_e) / 2) * 4 / (hi_e - lo_e))
+    log_a = lo_a + (hi_a - lo_a) * torch.sigmoid((t[:, 2] - (lo_a + hi_a) / 2) * 4 / (hi_a - lo_a))
+    w_p = t[:, 1].clamp(1e-4, W_MAX)
+    w_g = t[:, 3].clamp(1e-4, W_MAX)
+    return 10**log_e, w_p, 10**log_a, w_g
+
+
+def train_variance(
+    latents: np.ndarray,
+    g: np.ndarray,
+    fast,
+    q: Tensor,
+    anchor: np.ndarray,
+    cfg: PredictorConfig,
+    batch: int = 64,
+    anchor_weight: float = 0.05,
+) -> dict:
+    """Fit the MLP by minimising the label objective itself: mean over materials of
+    log J(predicted parameters) for Phong and GGX (``training.importance.labels``), on latents
+    (N, 32) with their integrands g (N, V, M) at the fixed directions of ``fast``/``q``; a small
+    MSE to the fitted ``anchor`` targets (N, 4) (rows of NaN = no label) keeps the outputs in
+    the labels' parametrisation. Returns a checkpoint state like ``train``."""
+    torch.manual_seed(cfg.seed)
+    lm, ls = latents.mean(0), latents.std(0) + 1e-6
+    ok_rows = ~np.isnan(anchor).any(1)
+    tm, ts = anchor[ok_rows].mean(0), anchor[ok_rows].std(0) + 1e-6
+    x = torch.from_numpy(((latents - lm) / ls).astype(np.float32))
+    y = torch.from_numpy(np.nan_to_num((anchor - tm) / ts).astype(np.float32))
+    has = torch.from_numpy(ok_rows)
+    gt = torch.from_numpy(np.asarray(g, dtype=np.float32))
+    qf = q.float()
+    mean = (gt / qf).mean(-1)  # (N, V)
+    okv = (mean > 1e-10).float()
+    a = gt * gt / qf  # (N, V, M)
+    lobes = {k: getattr(fast, k).float() for k in ("log_hz", "inv_2norm", "hz2", "hz_pos", "cos")}
+    woz = fast.woz.float()
+    tm_t, ts_t = torch.tensor(tm, dtype=torch.float32), torch.tensor(ts, dtype=torch.float32)
+    model = ISPredictor(latents.shape[1], cfg.hidden)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, cfg.epochs, eta_min=cfg.lr * 0.01)
+
+    def log_j(idx: Tensor, shape: Tensor, w: Tensor, model_name: str) -> Tensor:
+        s = shape[:, None, None]
+        if model_name == "phong":
+            lobe = (s + 1) * torch.exp(s * lobes["log_hz"]) / (2 * math.pi) * lobes["inv_2norm"]
+        else:
+            a2 = s * s
+            d = a2 / (math.pi * (lobes["hz2"] * (a2 - 1) + 1) ** 2)
+            lobe = lobes["hz_pos"] * d / (2 * (woz + torch.sqrt(a2 + (1 - a2) * woz**2)))
+        p = w[:, None, None] * lobe + (1 - w[:, None, None]) * lobes["cos"]
+        second = (a[idx] / p.clamp(min=1e-30)).mean(-1)
+        rv = (second / mean[idx].clamp(min=1e-10) ** 2 - 1).clamp(min=1e-6)
+        j = (rv * okv[idx]).sum(-1) / okv[idx].sum(-1).clamp(min=1)
+        return torch.log(j)
+
+    n = len(x)
+    for _ in range(cfg.epochs):
+        idx = torch.randint(0, n, (min(batch, n),))
+        raw = model(x[idx] + cfg.latent_noise * torch.randn_like(x[idx]))
+        e, wp, al, wg = _params_from_raw(raw, tm_t, ts_t)
+        loss = log_j(idx, e, wp, "phong").mean() + log_j(idx, al, wg, "ggx").mean()
+        h = has[idx]
+        if h.any():
+            loss = loss + anchor_weight * ((raw[h] - y[idx][h]) ** 2).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+    return {
+        "config": cfg.to_dict(),
+        "state_dict": model.state_dict(),
+        "latent_mean": torch.from_numpy(lm.astype(np.float32)),
+        "latent_std": torch.from_numpy(ls.astype(np.float32)),
+        "target_mean": torch.from_numpy(tm.astype(np.float64)),
+        "target_std": torch.from_numpy(ts.astype(np.float64)),
+        "final_train_loss": float(loss.detach()),
+        "loss": "variance",
+    }

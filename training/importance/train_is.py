@@ -24,6 +24,7 @@ from training.importance.predictor import (
     labels_to_targets,
     targets_to_params,
     train,
+    train_variance,
 )
 
 
@@ -131,6 +132,34 @@ def bundle_latents(names: list[str]) -> tuple[np.ndarray, str]:
     return z, hashlib.sha256(tag.encode()).hexdigest()[:16]
 
 
+def _train_on_variance(train_names, z_train, labels, cfg, args) -> dict:
+    """Training set: the train materials and (unless --no-permutations) their 5 other RGB
+    channel orders, encoded by the bundle's autoencoder (the AE trains on the same
+    augmentation); labels anchor the original orders only."""
+    from training.autoencoder.data import PERMUTATIONS, permute_flat
+    from training.bundle import load_bundle
+    from training.importance.labels import integrand, proposal_directions
+    from training.library import Library
+
+    lib = Library(args.data_dir)
+    base = np.stack([lib.load(n).flat() for n in train_names]).astype(np.float32)
+    flats, zs = [base], [z_train]
+    anchor = [labels_to_targets(labels, train_names)]
+    if not getattr(args, "no_permutations", False):
+        bundle = load_bundle()
+        for perm in PERMUTATIONS[1:]:
+            pf = permute_flat(base, perm)
+            flats.append(pf)
+            zs.append(bundle.encode(pf))
+            anchor.append(np.full_like(anchor[0], np.nan))
+    flat = np.concatenate(flats)
+    cfg_l = LabelConfig()
+    wo, wi, q = proposal_directions(cfg_l)
+    g = integrand(flat, wo, wi).numpy()
+    vs = build_viewset(flat[:1], cfg_l)
+    return train_variance(np.concatenate(zs), g, FastPdf(vs), q, np.concatenate(anchor), cfg)
+
+
 def train_command(args) -> int:
     from training.autoencoder.data import load_split
     from training.formats.errors import atomic_write_text
@@ -156,7 +185,10 @@ def train_command(args) -> int:
     if args.epochs:
         cfg.epochs = int(args.epochs)
     t0 = time.perf_counter()
-    state = train(z_train, labels_to_targets(labels, train_names), cfg)
+    if getattr(args, "loss", "variance") == "mse":
+        state = train(z_train, labels_to_targets(labels, train_names), cfg)
+    else:
+        state = _train_on_variance(train_names, z_train, labels, cfg, args)
     seconds = time.perf_counter() - t0
     state.update(
         train_names=train_names,
@@ -168,7 +200,10 @@ def train_command(args) -> int:
     lib = Library(args.data_dir)
     flat_test = np.stack([lib.load(n).flat() for n in test_names])
     report = {
-        "command": "nbrdf train-is" + (f" --epochs {args.epochs}" if args.epochs else ""),
+        "command": "nbrdf train-is"
+        + (f" --epochs {args.epochs}" if args.epochs else "")
+        + (f" --loss {args.loss}" if getattr(args, "loss", "variance") != "variance" else ""),
+        "loss": getattr(args, "loss", "variance"),
         "config": cfg.to_dict(),
         "train_seconds": seconds,
         "n_train": len(train_names),
@@ -188,6 +223,17 @@ def train_command(args) -> int:
     flat_train = np.stack([lib.load(n).flat() for n in train_names])
     report["train"] = evaluate(pred.predict(z_train), train_names, labels, flat_train)["summary"]
     report["ood_probe"] = ood_probe(pred, z_train, z_test)
+    extra = [n for n in labels if labels[n].get("split") == "extra" and n in lib]
+    if extra:
+        z_extra, _ = bundle_latents(extra)
+        flat_extra = np.stack([lib.load(n).flat() for n in extra])
+        ev = evaluate(pred.predict(z_extra), extra, labels, flat_extra)
+        from training.bundle import load_bundle
+
+        maha = load_bundle().mahalanobis(z_extra)
+        for row, m in zip(ev["materials"], maha):
+            row["mahalanobis"] = float(m)
+        report["extra"] = ev
     out = Path(args.output or BUNDLE_DIR / "importance_sampling.pt")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp")

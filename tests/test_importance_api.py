@@ -60,6 +60,7 @@ def test_sampling_parameters_of_a_latent():
     z = bundle.material("chrome").latent
     doc = sampling_parameters(list(map(float, z)), "phong", bundle=bundle)
     assert doc["source"] == "predicted" and doc["flags"]["out_of_distribution"] is False
+    assert doc["flags"]["predictor_matches_bundle"] is True, "retrain: nbrdf train-is"
     pred = sampling_parameters("chrome", "phong", source="predicted", bundle=bundle)
     assert pred["parameters"] == doc["parameters"]
     far = sampling_parameters([50.0] * bundle.latent_dim, "ggx", bundle=bundle)

@@ -45,9 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     tr.add_argument(
         "--loss",
         choices=("variance", "mse"),
-        default="variance",
-        help="variance: minimise the label objective of the predicted parameters (default); "
-        "mse: regress the fitted labels",
+        default="mse",
+        help="mse: regress the fitted labels (default); variance: minimise the label objective "
+        "of the predicted parameters directly (about 15 min on 2 busy cores, no better on test)",
     )
     tr.add_argument("--no-permutations", action="store_true", help="no RGB-order augmentation")
     tr.add_argument("--data-dir", type=Path, default=None)

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["sampling_parameters", "load_labels"]
+__all__ = ["sampling_parameters", "load_labels", "bundle_tag"]
 
 
 @functools.lru_cache(maxsize=4)
@@ -53,6 +53,39 @@ def _predictor(path: Path | None = None):
     return _predictor_cached(str(path), path.stat().st_mtime)
 
 
+def bundle_tag(bundle: Any) -> str:
+    """Short hash of a bundle's file list (the predictor stores the tag it was trained on)."""
+    import hashlib
+
+    files = json.dumps(bundle.manifest.get("files", {}), sort_keys=True)
+    return hashlib.sha256(files.encode()).hexdigest()[:16]
+
+
+def _bundle_predictor(bundle: Any):
+    """The predictor next to ``bundle`` (its folder), else the default bundle's."""
+    path = getattr(bundle, "path", None)
+    if path is not None and (Path(path) / "importance_sampling.pt").is_file():
+        return _predictor(Path(path) / "importance_sampling.pt")
+    return _predictor()
+
+
+def _predicted(bundle: Any, latent: np.ndarray, model: str) -> tuple[dict, dict]:
+    pred = _bundle_predictor(bundle) if bundle is not None else _predictor()
+    if latent.shape != (pred.latent_dim,):
+        raise ValueError(f"latent must have {pred.latent_dim} values, got {latent.size}")
+    if not np.all(np.isfinite(latent)):
+        raise ValueError("latent contains NaN or Inf")
+    flags: dict = {}
+    if bundle is not None:
+        f = bundle.flags(latent[None])[0]
+        flags = {
+            "out_of_distribution": bool(f["out_of_distribution"]),
+            "mahalanobis": float(f["mahalanobis"]),
+            "predictor_matches_bundle": pred.state.get("bundle") == bundle_tag(bundle),
+        }
+    return pred.predict(latent[None])[0][model], flags
+
+
 def sampling_parameters(
     name_or_latent: str | Any,
     model: str = "phong",
@@ -82,7 +115,8 @@ def sampling_parameters(
 
         name = validate_name(name_or_latent)
         if source in ("auto", "fitted"):
-            labels = load_labels(bundle.path / "is_labels.json" if bundle is not None else None)
+            own = Path(bundle.path) / "is_labels.json" if getattr(bundle, "path", None) else None
+            labels = load_labels(own if own is not None and own.is_file() else None)
             if name in labels:
                 return make_document(model, labels[name][model], "fitted", name)
             if source == "fitted":
@@ -91,21 +125,15 @@ def sampling_parameters(
             from training.bundle import load_bundle
 
             bundle = load_bundle()
-        latent = np.asarray(bundle.material(name).latent, dtype=np.float32)
-        params = _predictor().predict(latent[None])[0][model]
-        return make_document(model, params, "predicted", name)
+        latent = np.asarray(bundle.material(name).latent, dtype=np.float32).reshape(-1)
+        params, flags = _predicted(bundle, latent, model)
+        return make_document(model, params, "predicted", name, flags)
     if source == "fitted":
         raise ValueError("source='fitted' needs a material name, not a latent")
     try:
         latent = np.asarray(name_or_latent, dtype=np.float32).reshape(-1)
     except (TypeError, ValueError) as e:
         raise ValueError(f"latent must be a list of numbers: {e}") from e
-    pred = _predictor()
-    if latent.shape != (pred.latent_dim,):
-        raise ValueError(f"latent must have {pred.latent_dim} values, got {latent.size}")
-    if not np.all(np.isfinite(latent)):
-        raise ValueError("latent contains NaN or Inf")
-    flags = None
     if bundle is None:
         try:
             from training.bundle import load_bundle
@@ -113,11 +141,5 @@ def sampling_parameters(
             bundle = load_bundle()
         except (ValueError, FileNotFoundError):
             bundle = None
-    if bundle is not None:
-        f = bundle.flags(latent[None])[0]
-        flags = {
-            "out_of_distribution": bool(f["out_of_distribution"]),
-            "mahalanobis": float(f["mahalanobis"]),
-        }
-    params = pred.predict(latent[None])[0][model]
+    params, flags = _predicted(bundle, latent, model)
     return make_document(model, params, "predicted", None, flags)

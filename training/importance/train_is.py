@@ -123,13 +123,11 @@ def ood_probe(pred: Predictor, z_train: np.ndarray, z_test: np.ndarray) -> list[
 def bundle_latents(names: list[str]) -> tuple[np.ndarray, str]:
     """Latents (K, 32) of library materials from the default bundle, and its manifest hash."""
     from training.bundle import load_bundle
+    from training.importance import bundle_tag
 
     bundle = load_bundle()
     z = np.stack([np.asarray(bundle.material(n).latent, dtype=np.float32) for n in names])
-    tag = json.dumps(bundle.manifest.get("files", {}), sort_keys=True)
-    import hashlib
-
-    return z, hashlib.sha256(tag.encode()).hexdigest()[:16]
+    return z, bundle_tag(bundle)
 
 
 def _train_on_variance(train_names, z_train, labels, cfg, args) -> dict:
@@ -185,7 +183,7 @@ def train_command(args) -> int:
     if args.epochs:
         cfg.epochs = int(args.epochs)
     t0 = time.perf_counter()
-    if getattr(args, "loss", "variance") == "mse":
+    if getattr(args, "loss", "mse") == "mse":
         state = train(z_train, labels_to_targets(labels, train_names), cfg)
     else:
         state = _train_on_variance(train_names, z_train, labels, cfg, args)
@@ -202,8 +200,8 @@ def train_command(args) -> int:
     report = {
         "command": "nbrdf train-is"
         + (f" --epochs {args.epochs}" if args.epochs else "")
-        + (f" --loss {args.loss}" if getattr(args, "loss", "variance") != "variance" else ""),
-        "loss": getattr(args, "loss", "variance"),
+        + (f" --loss {args.loss}" if getattr(args, "loss", "mse") != "mse" else ""),
+        "loss": getattr(args, "loss", "mse"),
         "config": cfg.to_dict(),
         "train_seconds": seconds,
         "n_train": len(train_names),

@@ -131,6 +131,9 @@ def test_interpolation_slider_moves_between_endpoints(open_page, server):
     else:  # latent interpolation needs the autoencoder bundle: the page says so
         assert "latent interpolation unavailable" in p.page.inner_text("#interp-latent-note")
     p.screenshot("interpolate-wide")
+    p.page.set_viewport_size(NARROW)
+    p.page.wait_for_timeout(200)
+    p.screenshot("interpolate-narrow")
 
 
 def test_deep_links(open_page):
@@ -190,6 +193,9 @@ def test_save_to_library_appears_in_map(open_page, server):
     p.page.wait_for_function("document.querySelector('#save-note').className.includes('ok')")
     names = [m["name"] for m in httpx.get(server + "/api/materials").json()["materials"]]
     assert "my-blue-copy" in names and len(names) == n + 1
+    p.page.wait_for_function(
+        f"document.querySelector('#map-count').textContent === '{n + 1} materials'"
+    )
     p.page.click("#copy-glsl")
     snippet = p.page.input_value("#glsl-snippet")
     assert "nbrdf_fr" in snippet and "uniform NBRDFWeights" not in snippet

@@ -1,0 +1,130 @@
+"""``nbrdf lod-table`` on one material with a tiny recipe, then ``nbrdf bench`` regenerating
+every chart from the saved results in a tmp dir; the precomputed views equal training.render."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+NBRDF = str(Path(sys.executable).with_name("nbrdf"))
+
+
+def _data_or_skip() -> Path:
+    d = REPO / "data"
+    if not (d / "nbrdf" / "merl").is_dir():
+        pytest.skip("fetched data not found (run `make data`)")
+    return d
+
+
+def test_views_equal_training_render():
+    import torch
+
+    from training.analytic import GGX
+    from training.evaluate.protocol import torch_fr
+    from training.lod.views import ViewSet
+    from training.render import render_directional, render_environment, sphere_geometry
+
+    brdf = GGX(alpha=0.2, kd=(0.3, 0.2, 0.1), ks=(0.5, 0.5, 0.5))
+    imgs = ViewSet((12, 20), (0.0, 60.0), 4).render(brdf)
+    for px in (12, 20):
+        g = sphere_geometry(px, torch.float64)
+        env = render_environment(torch_fr(brdf), g, 4).numpy()
+        d60 = render_directional(torch_fr(brdf), g, 60.0, 0.0).numpy()
+        np.testing.assert_allclose(imgs[px]["env"], env, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(imgs[px]["dir_60"], d60, rtol=1e-10, atol=1e-12)
+        assert imgs[px]["env"].max() > 0.01
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    r = subprocess.run([NBRDF, *args], cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r
+
+
+def test_table_then_bench_regenerates_charts(tmp_path):
+    data = _data_or_skip()
+    res = tmp_path / "results"
+    _run(
+        "lod-table",
+        "alumina-oxide",
+        "--data-dir",
+        str(data),
+        "--out",
+        str(res / "lod_table.json"),
+        "--weights",
+        str(res / "lod_weights.npz"),
+        "--samples",
+        "3000",
+        "--epochs",
+        "1",
+        "--analytic-steps",
+        "3",
+        "--pixels",
+        "16",
+        "32",
+    )
+    table = json.loads((res / "lod_table.json").read_text())
+    entry = table["materials"]["alumina-oxide"]
+    assert entry["reference"] == "teacher" and not entry["anisotropic"]
+    full = entry["candidates"]["nbrdf-21x21"]["scores"]["32"]["directional"]
+    assert full["ssim"] == pytest.approx(1.0) and full["mae"] == pytest.approx(0.0, abs=1e-9)
+    small = entry["candidates"]["nbrdf-4x4"]["scores"]["32"]["directional"]
+    assert 0 < small["mae"] and small["ssim"] < 1
+    assert "nbrdf-4x4" in table["runs"][0]["command"] or "lod-table" in table["runs"][0]["command"]
+    w = np.load(res / "lod_weights.npz")
+    assert w["alumina-oxide/nbrdf-8x8"].shape == (6 * 8 + 8 + 8 * 8 + 8 + 8 * 3 + 3,)
+    # a second run skips materials already in the table
+    assert (
+        "already in"
+        in _run(
+            "lod-table",
+            "alumina-oxide",
+            "--out",
+            str(res / "lod_table.json"),
+            "--weights",
+            str(res / "lod_weights.npz"),
+        ).stdout
+    )
+    (res / "lod_gl_timing.json").write_text(
+        json.dumps(
+            {
+                "renderer": "test",
+                "repeats": 1,
+                "candidates": {
+                    "ggx": {"shading_ms": 0.1, "frame_ms": 1.0},
+                    "nbrdf-21x21": {"shading_ms": 5.0, "frame_ms": 6.0},
+                },
+            }
+        )
+    )
+    docs = tmp_path / "benchmarks.md"
+    docs.write_text("# Benchmarks\n\n## Other\n\nkept\n")
+    out = _run("bench", "--results", str(res), "--docs", str(docs)).stdout
+    for name in ("speed_accuracy.png", "speed_accuracy_materials.png", "lod_savings.png"):
+        p = res / name
+        assert p.read_bytes()[:4] == b"\x89PNG" and name in out
+    sav = json.loads((res / "lod_savings.json").read_text())
+    assert sav["materials"] == 1 and all(r["memory_ratio"] <= 1 for r in sav["settings"])
+    text = docs.read_text()
+    assert "## Other\n\nkept" in text and "## Speed against accuracy and level of detail" in text
+    (res / "speed_accuracy.png").unlink()
+    _run("bench", "--results", str(res), "--docs", str(docs))
+    assert (res / "speed_accuracy.png").is_file()
+    assert docs.read_text().count("## Speed against accuracy") == 1
+
+
+def test_bench_without_table_is_a_clear_error(tmp_path):
+    r = subprocess.run(
+        [NBRDF, "bench", "--results", str(tmp_path)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 1 and "no LOD table" in r.stderr

@@ -1,0 +1,52 @@
+"""The GLSL analytic LOD candidates (server.lod_gl) match training.analytic on a real EGL
+context, and the timing run measures every candidate."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import torch
+
+
+@pytest.fixture(scope="module")
+def renderer(tmp_path_factory):
+    os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(tmp_path_factory.mktemp("mesa")))
+    from server.lod_gl import LodRenderer
+
+    r = LodRenderer()
+    yield r
+    assert r.check() == "GL_NO_ERROR"
+    r.release()
+
+
+@pytest.mark.parametrize("model, rough", [("blinn-phong", 80.0), ("cook-torrance", 0.25)])
+def test_analytic_shader_matches_torch(renderer, model, rough):
+    from server.render.gl import RenderParams
+    from training import analytic
+    from training.render import render_directional, sphere_geometry
+
+    kd, ks = (0.3, 0.2, 0.1), (0.5, 0.4, 0.3)
+    img = renderer.render_analytic(model, RenderParams(size=48, light_theta=30.0), rough, kd, ks)
+    fn = analytic.blinn_phong_fr if model == "blinn-phong" else analytic.cook_torrance_fr
+    kd_t, ks_t = torch.tensor(kd, dtype=torch.float64), torch.tensor(ks, dtype=torch.float64)
+    ref = render_directional(
+        lambda wi, wo: fn(wi, wo, torch.tensor(rough, dtype=torch.float64), kd_t, ks_t),
+        sphere_geometry(48, torch.float64),
+        30.0,
+        0.0,
+    ).numpy()
+    assert ref.max() > 0.05
+    err = np.abs(img - ref)
+    assert np.median(err) < 1e-4 and np.percentile(err, 99) < 2e-3 * ref.max() + 1e-4
+
+
+def test_measure_covers_every_candidate():
+    from server.lod_gl import measure
+    from training.lod.candidates import all_candidates
+
+    doc = measure(size=16, repeats=1)
+    assert set(doc["candidates"]) == set(all_candidates())
+    assert doc["gl_error"] == "GL_NO_ERROR"
+    assert all(v["frame_ms"] > 0 and v["shading_ms"] >= 0 for v in doc["candidates"].values())

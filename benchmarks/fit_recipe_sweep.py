@@ -42,6 +42,8 @@ RECIPES = {
     "haze0.01": dict(haze_eps=0.01),
     "haze0.001_w0.5": dict(haze_eps=0.001, haze_weight=0.5),
     "noh": dict(haze_eps=None),
+    "haze0.001_w2": dict(haze_eps=0.001, haze_weight=2.0),
+    "haze0.001_e30": dict(haze_eps=0.001, max_epochs=30),
     "default_seed1": dict(seed=1),
     "default_seed2": dict(seed=2),
     "smoke": dict(batch_size=65536, lr=1e-2, max_epochs=1, patience=None),

@@ -16,7 +16,7 @@ from training.fit.sampling import sample_directions
 def test_ggx_baseline_recovers_ggx_parameters():
     truth = GGX(alpha=0.2, kd=(0.3, 0.2, 0.1), ks=0.5)
     train = build_training_set(truth, 20_000, seed=1)
-    fitted, rep = fit_baseline("ggx", train, n=4_000, steps=80, lbfgs_steps=15)
+    fitted, rep = fit_baseline("ggx", train, n=6_000, steps=120, lbfgs_steps=20)
     p = rep["params"]
     # stated tolerance: 3 % on alpha and every kd / ks channel
     assert abs(p["alpha"][0] - 0.2) < 0.006, p

@@ -15,7 +15,7 @@ from training.fit.dataset import build_training_set
 from training.fit.sampling import sample_directions
 
 SMALL = dict(
-    samples=30_000,
+    samples=20_000,
     holdout=5_000,
     max_epochs=12,
     batch_size=1024,
@@ -134,7 +134,7 @@ def test_anisotropic_fit_recovers_aniso_ggx_where_isotropic_cannot():
 
     brdf = AnisoGGX(alpha_x=0.08, alpha_y=0.35, kd=(0.2, 0.15, 0.1), ks=0.6)
     proto = ProtocolConfig(size=48, env_samples=32, brdf_samples=20_000)
-    cfg = dict(SMALL, samples=60_000, holdout=5_000, max_epochs=12)
+    cfg = dict(SMALL, samples=40_000, holdout=5_000, max_epochs=10)
     aniso = fit_brdf(brdf, FitConfig(**cfg, anisotropic=True)).model().to_weights()
     assert aniso.anisotropic
     got = evaluate(aniso, brdf, proto)["summary"]

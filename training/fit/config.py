@@ -19,7 +19,7 @@ class FitConfig:
     """None: the loss is the paper's Eq. 1 alone. A value eps adds the "haze term"
     haze_weight * mean |log(eps + f_true cos) - log(eps + f_pred cos)|, which weighs relative
     errors of dim values (the diffuse haze that decides SSIM after gamma 2.2) more"""
-    haze_weight: float = 1.0
+    haze_weight: float = 2.0
     """weight of the haze term"""
     haze_start: float = 0.3
     """the haze term is off for this fraction of max_epochs (Eq. 1 alone first catches the

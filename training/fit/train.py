@@ -205,6 +205,8 @@ def fit_sets(
         best_eq1 = torch.where(improved, held_eq1, best_eq1.cpu())
         best = torch.minimum(best.cpu(), held)
         stall = np.where(better.numpy(), 0, stall + 1)
+        if cfg.haze_eps is not None and ramp < 1.0:
+            stall[:] = 0  # no early stop before the haze term is fully in
         elapsed = time.perf_counter() - t0
         history.append(
             {

@@ -1,0 +1,84 @@
+"""Markdown tables for docs/benchmarks.md ("## Fitting") from benchmarks/results/fit_*.json.
+
+.venv/bin/python benchmarks/fit_tables.py
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+R = Path(__file__).resolve().parent / "results"
+
+
+def _load(name: str):
+    p = R / name
+    return json.loads(p.read_text()) if p.is_file() else None
+
+
+def accuracy() -> None:
+    doc = _load("fit_accuracy.json")
+    if not doc:
+        return
+    print(
+        "| material | method | SSIM (mean of 5 views) | SSIM dir | SSIM env | MAE | RMSE | "
+        "log-L1 (Eq. 1) | bytes |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, r in sorted(doc["materials"].items()):
+        for m, v in r["methods"].items():
+            s = v["summary"]
+            print(
+                f"| {name} | {m} | {s['ssim']:.4f} | {s['ssim_directional']:.4f} | "
+                f"{s['ssim_env']:.4f} | {s['mae']:.5f} | {s['rmse']:.5f} | {s['log_l1']:.5f} | "
+                f"{v.get('memory_bytes', '')} |"
+            )
+    print()
+    print("| method (mean over materials) | n | MAE | RMSE | SSIM | SSIM dir | SSIM env |")
+    print("|---|---|---|---|---|---|---|")
+    for m, s in doc["table"].items():
+        print(
+            f"| {m} | {s['n']} | {s['mae']:.5f} | {s['rmse']:.5f} | {s['ssim']:.4f} | "
+            f"{s['ssim_directional']:.4f} | {s['ssim_env']:.4f} |"
+        )
+    print()
+    print("Goals:", json.dumps(doc["goals"]))
+    print()
+
+
+def speed() -> None:
+    doc = _load("fit_speed.json")
+    if not doc:
+        return
+    print(
+        "| material | paper recipe: epochs, s, held-out Eq. 1 | ours (Eq. 1): s, held-out | "
+        "ours reaches paper loss at (s) | speed-up | default (haze) s |"
+    )
+    print("|---|---|---|---|---|---|")
+    for name, r in sorted(doc["materials"].items()):
+        print(
+            f"| {name} | {r['paper_epochs_run']}, {r['paper_seconds']:.1f}, "
+            f"{r['paper_heldout_eq1']:.5f} | {r['ours_seconds']:.1f}, "
+            f"{r['ours_heldout_eq1']:.5f} | {r['ours_seconds_to_paper_loss']} | "
+            f"{r['speedup_to_paper_loss']} | {r['default_seconds']:.1f} |"
+        )
+    print()
+    print("Summary:", json.dumps(doc["summary"]))
+    print()
+
+
+def simple(name: str) -> None:
+    doc = _load(name)
+    if doc:
+        print(
+            f"{name}:",
+            json.dumps(doc.get("summary", {k: v for k, v in doc.items() if k != "recipe"}))[:2000],
+        )
+        print()
+
+
+if __name__ == "__main__":
+    accuracy()
+    speed()
+    for n in ("fit_merl.json", "fit_batch.json", "fit_sizes.json"):
+        simple(n)

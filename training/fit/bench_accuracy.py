@@ -63,7 +63,7 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
         elif method in BASELINES:
             if train is None:
                 train, held = sets_for(ref.brdf, cfg, ref.spec)
-            model, rep = fit_baseline(method, train)
+            model, rep = fit_baseline(method, train, n=20_000, steps=150, lbfgs_steps=20)
             info = {
                 k: rep[k]
                 for k in (
@@ -168,9 +168,11 @@ def chart(materials: dict, path: Path) -> None:
 def run(bsdfs: list[Path], data_dir: Path, out: Path, methods, cfg: FitConfig, proto) -> dict:
     doc = json.loads(out.read_text()) if out.is_file() else {"materials": {}}
     for b in bsdfs:
-        doc["materials"][b.name.removesuffix(".bsdf")] = run_material(
-            b, data_dir, methods, cfg, proto
-        )
+        name = b.name.removesuffix(".bsdf")
+        fresh = run_material(b, data_dir, methods, cfg, proto)
+        if name in doc["materials"]:  # keep methods measured by earlier runs
+            fresh["methods"] = {**doc["materials"][name]["methods"], **fresh["methods"]}
+        doc["materials"][name] = fresh
         doc["recipe"] = cfg.to_dict()
         doc["protocol"] = proto.__dict__
         doc.update(summarize(doc["materials"]))

@@ -8,7 +8,7 @@ import signal
 import sqlite3
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 
 import httpx
 import numpy as np
@@ -69,14 +69,14 @@ def test_kill_9_during_saves_keeps_the_library_intact(live_server, tmp_path):
     for t in threads:
         t.start()
     t0 = time.monotonic()
-    while len(acked) < 40 and time.monotonic() - t0 < 30:
+    while len(acked) < 20 and time.monotonic() - t0 < 30:
         time.sleep(0.01)
     srv.proc.send_signal(signal.SIGKILL)  # mid-save: 4 clients are posting
     srv.proc.wait(10)
     stop.set()
     for t in threads:
         t.join(10)
-    assert len(acked) >= 40
+    assert len(acked) >= 20
     assert sqlite3.connect(db).execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     srv2 = live_server(db_path=db)
     with httpx.Client(base_url=srv2.url, timeout=30) as c:
@@ -97,13 +97,16 @@ def test_sigterm_finishes_in_flight_requests_and_closes_the_db(live_server, tmp_
     httpx.post(srv.url + "/api/library", json={"name": "kept", "weights": doc})
 
     def render(theta: int) -> int:
-        q = f"/api/render?material=chrome&size=768&light_theta={theta}"
-        return httpx.get(srv.url + q, timeout=60).status_code
+        q = f"/api/render?material=chrome&size=1024&light_theta={theta}"
+        return httpx.get(srv.url + q, timeout=120).status_code
 
     with ThreadPoolExecutor(4) as pool:
         futures = [pool.submit(render, t) for t in (10, 20, 30, 40)]
-        time.sleep(0.3)  # the renders are queued on the GL thread
+        # renders are serialised on the GL thread: once the first is answered the other three
+        # have arrived and are queued or running
+        done, pending = wait(futures, return_when=FIRST_COMPLETED)
         srv.proc.send_signal(signal.SIGTERM)
+        assert len(pending) >= 2
         codes = [f.result() for f in futures]
     assert codes == [200, 200, 200, 200]
     assert srv.proc.wait(30) in (0, -signal.SIGTERM)

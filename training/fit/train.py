@@ -219,7 +219,9 @@ def fit_sets(
             }
         )
         bar.set_postfix(
-            train=f"{float(train_loss.mean()):.5f}", heldout=f"{float(held.mean()):.5f}"
+            train=f"{float(train_loss.mean()):.5f}",
+            heldout=f"{float(held.mean()):.5f}",
+            heldout_eq1=f"{float(held_eq1.mean()):.5f}",
         )
         if cfg.target_loss is not None and bool((best <= cfg.target_loss).all()):
             stopped = "target_loss"

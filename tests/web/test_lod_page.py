@@ -1,0 +1,46 @@
+"""The Benchmarks page and the LOD badge in headless Chromium against a real uvicorn: the tab
+shows the charts the server lists, the LOD form shows the selector's choice and every
+candidate, and the material view names the model its resolution would use."""
+
+from __future__ import annotations
+
+import httpx
+from conftest import WIDE
+
+
+def test_benchmarks_page_and_lod_form(open_page, server):
+    listed = httpx.get(server + "/api/benchmarks").json()
+    p = open_page(WIDE)
+    p.open("/", map_ready=False)
+    p.page.click("#tab-bench")
+    assert p.page.locator("#bench-view").is_visible()
+    assert not p.page.locator("#map-view").is_visible()
+    p.page.wait_for_function("document.querySelector('#bench-charts').children.length > 0")
+    imgs = p.page.locator("#bench-charts img").count()
+    assert imgs == len(listed["charts"])
+    p.page.fill("#lod-material", "alumina-oxide")
+    p.page.fill("#lod-pixels", "32")
+    p.page.fill("#lod-budget", "0.05")
+    p.page.click("#lod-form button")
+    p.page.wait_for_function("!document.querySelector('#lod-reason').hidden")
+    want = httpx.get(
+        server + "/api/materials/alumina-oxide/lod", params={"pixels": 32, "budget": 0.05}
+    ).json()
+    text = p.page.locator("#lod-reason").inner_text()
+    assert want["choice"]["candidate"] in text and want["reason"] in text
+    assert p.page.locator("#lod-result tbody tr").count() == len(want["candidates"])
+    p.screenshot("benchmarks")
+    p.page.click("#tab-map")
+    assert not p.page.locator("#bench-view").is_visible()
+
+
+def test_material_view_shows_lod_badge(open_page, server):
+    p = open_page(WIDE)
+    p.open("/?material=alumina-oxide", map_ready=False)
+    p.page.wait_for_function(
+        "(document.querySelector('#lod-badge')?.textContent || '').startsWith('LOD at')"
+    )
+    want = httpx.get(
+        server + "/api/materials/alumina-oxide/lod", params={"pixels": 256, "budget": 0.005}
+    ).json()
+    assert want["choice"]["candidate"] in p.page.locator("#lod-badge").inner_text()

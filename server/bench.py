@@ -244,8 +244,9 @@ def run(args) -> int:
 
     srv = Server(NBRDF_RENDER_CACHE="false")
     result: dict = {
-        "command": "nbrdf bench-server " + " ".join(sys.argv[2:] if "bench-server" in
-                                                    sys.argv[1:2] else sys.argv[1:]),
+        "command": " ".join(["nbrdf bench-server", *sys.argv[2 if "bench-server" in
+                                                             sys.argv[1:2] else 1 :]]),
+        "load_average_at_start": [round(x, 2) for x in os.getloadavg()],
         "clients": args.clients, "machine": platform.platform(), "cpus": os.cpu_count(),
         "gl_renderer": srv.health["loaded"]["gl_renderer"],
         "bundle": srv.health["loaded"]["bundle"], "started": time.strftime("%Y-%m-%dT%H:%M:%SZ"),

@@ -5,6 +5,7 @@ Schemathesis runs the app's lifespan itself (kept until the module ends)."""
 
 from __future__ import annotations
 
+import os
 import tempfile
 from pathlib import Path
 
@@ -41,7 +42,12 @@ def _stop_lifespan():
 
 
 @schema.parametrize()
-@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@settings(
+    max_examples=int(os.environ.get("NBRDF_FUZZ_EXAMPLES", "6")),
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=list(HealthCheck),
+)
 def test_no_server_errors_and_errors_are_json(case):
     response = case.call()
     if response.status_code == 503:  # only a part that is not loaded in this checkout

@@ -110,11 +110,13 @@ def test_webgl_sphere_matches_torch_reference(page, web_data_dir, variant):
     print("; ".join(report))
 
 
-ENV_JS = """async ([name, size, frames]) => {
+ENV_JS = """async ([name, size, frames, sampling, seed]) => {
   const S = await import('/gl/sphere.js'); const api = await import('/api.js');
   const c = document.createElement('canvas'); c.width = c.height = size;
   const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant: 'baked'});
   r.setMaterial(await api.weights(name));
+  r.setSampling(sampling);
+  r.envSeed = seed || 0;
   let n = 0;
   for (let k = 0; k < frames; k++) n = r.stepEnvironment(1, 16);
   const d = r.readPixels();
@@ -135,7 +137,7 @@ def test_environment_accumulation_converges_to_torch_reference(page, web_data_di
     from training.render import nbrdf_fr, render_environment, sphere_geometry, to_display
 
     name, size = "gold-metallic-paint", 48
-    n, b64 = page.page.evaluate(ENV_JS, [name, size, 32])
+    n, b64 = page.page.evaluate(ENV_JS, [name, size, 32, None])
     assert n == 512
     got = decode(b64, size).astype(np.float64)
     w = Library(web_data_dir).load(name)
@@ -149,3 +151,31 @@ def test_environment_accumulation_converges_to_torch_reference(page, web_data_di
     inside = blur(mask[..., None].repeat(3, -1).astype(float)) == 1
     print(f"blurred mean abs {np.abs(blur(got) - blur(want))[inside].mean():.2f}")
     assert np.abs(blur(got) - blur(want))[inside].mean() < 1.5
+
+
+def test_environment_importance_sampling_reduces_noise(page, server):
+    """With the server's GGX sampling parameters (mixture of GGX visible normals and cosine),
+    the environment estimate converges to the same image as cosine sampling and has less
+    noise at 64 samples per pixel (blue-acrylic: a sharp specular lobe)."""
+    import httpx
+    from pixels import decode
+
+    name, size = "blue-acrylic", 48
+    r = httpx.get(f"{server}/api/materials/{name}/importance-sampling?model=ggx")
+    if r.status_code != 200:
+        pytest.skip(f"the server has no importance-sampling parameters: {r.text[:200]}")
+    p = r.json()["parameters"]
+    sampling = {"alpha": p["alpha"], "weight": p["weight"]}
+
+    def env(frames, smp, seed=0):
+        n, b64 = page.page.evaluate(ENV_JS, [name, size, frames, smp, seed])
+        return decode(b64, size).astype(np.float64)
+
+    ref_is, ref_cos = env(64, sampling), env(64, None)  # 1024 samples per pixel each
+    blur = lambda a: a.reshape(size // 4, 4, size // 4, 4, 3).mean((1, 3))  # noqa: E731
+    assert np.abs(blur(ref_is) - blur(ref_cos)).mean() < 1.5  # same integral
+    rmse = lambda a: np.sqrt(((a - ref_is) ** 2).mean())  # noqa: E731
+    # 64 samples per pixel, random numbers independent of the references
+    err_is, err_cos = rmse(env(4, sampling, 10_000)), rmse(env(4, None, 10_000))
+    print(f"64 spp RMSE (8-bit): importance {err_is:.2f}, cosine {err_cos:.2f}")
+    assert err_is < 0.8 * err_cos

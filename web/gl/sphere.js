@@ -9,8 +9,10 @@
  * t = normalize(X - (X.n) n) (X = +x, +y near +-x), b = n x t; light
  * l = (sin th cos ph, sin th sin ph, cos th) of unit irradiance; radiance
  * L = f_r cos(theta_i) exposure, display clip(L, 0, 1)^(1/2.2), black outside the disc.
- * Environment mode: the procedural sky of `render.py` `environment_radiance`, cosine-weighted
- * samples accumulated progressively (L = pi mean f_r L_env) in a float texture.
+ * Environment mode: the procedural sky of `render.py` `environment_radiance`, samples
+ * accumulated progressively in a float texture: cosine-weighted, or (`setSampling`) drawn from
+ * the material's importance-sampling mixture (GGX visible normals with weight w, cosine with
+ * 1 - w; the documented `nbrdf-importance-sampling/1` ggx model), L = mean f_r cos L_env / pdf.
  */
 import { createContext, linkProgram, FULLSCREEN_VS, readImage, GLError } from "./context.js";
 import { blockCounts, packUbo } from "./pack.js";
@@ -62,7 +64,10 @@ ${FRAME}
 uniform bool u_aniso;
 uniform int u_frame;
 uniform int u_samples;
+uniform float u_is_weight;   // 0: cosine sampling only; else the GGX lobe's share of the mixture
+uniform float u_is_alpha;
 out vec4 color;
+const float PI = 3.14159265359;
 vec3 environment(vec3 w) {   // training/render.py environment_radiance
     vec3 sky = max(vec3(0.25 + 0.15 * w.z, 0.35 + 0.2 * w.z, 0.55 + 0.35 * w.z), 0.0);
     vec3 base = w.y >= 0.0 ? sky : vec3(0.12, 0.10, 0.08);
@@ -70,6 +75,31 @@ vec3 environment(vec3 w) {   // training/render.py environment_radiance
     return base + pow(c, 64.0) * vec3(12.0, 11.0, 9.0);
 }
 uint hash(uint x) { x ^= x >> 16; x *= 0x7feb352du; x ^= x >> 15; x *= 0x846ca68bu; x ^= x >> 16; return x; }
+float rand(uint seed, uint k) { return float(hash(seed ^ hash(k)) >> 8) / 16777216.0; }
+// GGX visible normals (Heitz 2018), isotropic alpha, wo in the local frame
+vec3 sample_vndf(vec3 wo, float a, float u1, float u2) {
+    vec3 vh = normalize(vec3(a * wo.x, a * wo.y, wo.z));
+    float l2 = dot(vh.xy, vh.xy);
+    vec3 t1 = l2 > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(l2) : vec3(1.0, 0.0, 0.0);
+    vec3 t2 = cross(vh, t1);
+    float r = sqrt(u1), ph = 2.0 * PI * u2;
+    float p1 = r * cos(ph), p2 = r * sin(ph);
+    float sh = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - sh) * sqrt(max(1.0 - p1 * p1, 0.0)) + sh * p2;
+    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
+    return normalize(vec3(a * nh.x, a * nh.y, max(nh.z, 1e-6)));
+}
+// the documented mixture pdf (nbrdf-importance-sampling/1, model ggx), solid angle
+float mixture_pdf(vec3 wi, vec3 wo) {
+    float cosine = max(wi.z, 0.0) / PI;
+    if (u_is_weight <= 0.0) return cosine;
+    vec3 h = normalize(wi + wo);
+    float a2 = u_is_alpha * u_is_alpha;
+    float t = h.z * h.z * (a2 - 1.0) + 1.0;
+    float D = h.z > 0.0 ? a2 / (PI * t * t) : 0.0;
+    float ggx = D / (2.0 * (wo.z + sqrt(a2 + (1.0 - a2) * wo.z * wo.z)));
+    return u_is_weight * ggx + (1.0 - u_is_weight) * cosine;
+}
 void main() {
     vec3 n, t, b;
     if (!sphere_frame(n, t, b)) { color = vec4(0.0); return; }
@@ -77,15 +107,23 @@ void main() {
     uint seed = hash(uint(gl_FragCoord.x) + 4096u * uint(gl_FragCoord.y));
     vec3 sum = vec3(0.0);
     for (int s = 0; s < u_samples; s++) {
-        uint k = uint(u_frame * u_samples + s);
-        float u1 = float(hash(seed ^ hash(2u * k)) >> 8) / 16777216.0;
-        float u2 = float(hash(seed ^ hash(2u * k + 1u)) >> 8) / 16777216.0;
-        float r = sqrt(u1), ph = 6.28318530718 * u2;
-        vec3 wi = vec3(r * cos(ph), r * sin(ph), sqrt(max(1.0 - u1, 0.0)));   // cosine-weighted about n
+        uint k = 3u * uint(u_frame * u_samples + s);
+        float u0 = rand(seed, k), u1 = rand(seed, k + 1u), u2 = rand(seed, k + 2u);
+        vec3 wi;
+        if (u0 < u_is_weight) {
+            vec3 h = sample_vndf(wo, u_is_alpha, u1, u2);
+            wi = 2.0 * dot(wo, h) * h - wo;
+        } else {
+            float r = sqrt(u1), ph = 2.0 * PI * u2;
+            wi = vec3(r * cos(ph), r * sin(ph), sqrt(max(1.0 - u1, 0.0)));   // cosine-weighted about n
+        }
+        if (wi.z <= 0.0) continue;   // a sample below the horizon contributes 0
+        float pdf = mixture_pdf(wi, wo);
+        if (pdf <= 0.0) continue;
         vec3 w = wi.x * t + wi.y * b + wi.z * n;
-        sum += nbrdf_fr(wi, wo, u_aniso) * environment(w);
+        sum += nbrdf_fr(wi, wo, u_aniso) * environment(w) * (wi.z / pdf);
     }
-    color = vec4(sum * 3.14159265359, float(u_samples));   // radiance sum, sample count
+    color = vec4(sum, float(u_samples));   // radiance sum, sample count
 }
 `;
 
@@ -151,6 +189,8 @@ export class SphereRenderer {
     /** @type {{dir: WebGLProgram | null, env: WebGLProgram | null, generation: number}} */
     this.baked = { dir: null, env: null, generation: -1 };
     this.envFrame = 0;
+    /** offset of the environment's random sequence (independent estimates for tests) */
+    this.envSeed = 0;
     /** @type {{tex: WebGLTexture, fbo: WebGLFramebuffer, size: number} | null} */
     this.acc = null;
     this.resolve = linkProgram(this.gl, FULLSCREEN_VS, RESOLVE_FS);
@@ -159,6 +199,8 @@ export class SphereRenderer {
     this.lastVariant = "";
     /** @type {{fbo: WebGLFramebuffer, size: number} | null} */
     this.preview = null;
+    /** @type {{alpha: number, weight: number} | null} importance sampling of the environment */
+    this.sampling = null;
   }
 
   get size() {
@@ -305,6 +347,13 @@ export class SphereRenderer {
     this.envFrame = 0;
   }
 
+  /** GGX mixture parameters for the environment samples, or null for cosine sampling. @param {{alpha: number, weight: number} | null} p */
+  setSampling(p) {
+    if (p && !(p.alpha > 0 && p.weight >= 0 && p.weight < 1)) throw new GLError(`bad sampling parameters ${JSON.stringify(p)}`);
+    this.sampling = p;
+    this.resetEnvironment();
+  }
+
   _accumulator() {
     const gl = this.gl;
     if (this.acc && this.acc.size === this.size) return this.acc;
@@ -339,8 +388,10 @@ export class SphereRenderer {
       gl.clearColor(0, 0, 0, 0);
       gl.clear(gl.COLOR_BUFFER_BIT);
     }
-    gl.uniform1i(gl.getUniformLocation(prog, "u_frame"), this.envFrame);
+    gl.uniform1i(gl.getUniformLocation(prog, "u_frame"), this.envFrame + this.envSeed);
     gl.uniform1i(gl.getUniformLocation(prog, "u_samples"), samples);
+    gl.uniform1f(gl.getUniformLocation(prog, "u_is_weight"), this.sampling?.weight ?? 0);
+    gl.uniform1f(gl.getUniformLocation(prog, "u_is_alpha"), this.sampling?.alpha ?? 0.5);
     gl.enable(gl.BLEND);
     gl.blendFunc(gl.ONE, gl.ONE);
     gl.drawArrays(gl.TRIANGLES, 0, 3);

@@ -43,8 +43,12 @@ export class MaterialView {
     $("resolution").addEventListener("change", () => this.sphere.setSize(+$("resolution").value));
     $("variant").addEventListener("change", () => this.sphere.setVariant($("variant").value));
     for (const r of document.querySelectorAll('input[name="lighting"]')) {
-      r.addEventListener("change", () => this.sphere.setLighting(/** @type {any} */ (document.querySelector('input[name="lighting"]:checked')).value));
+      r.addEventListener("change", () => {
+        this.sphere.setLighting(/** @type {any} */ (document.querySelector('input[name="lighting"]:checked')).value);
+        this._sampling();
+      });
     }
+    $("env-is").addEventListener("change", () => this._sampling());
     $("lobe-theta").addEventListener("input", () => this._plots());
     $("lobe-log").addEventListener("change", () => this._plots());
     $("save-form").addEventListener("submit", (/** @type {Event} */ ev) => { ev.preventDefault(); this._save(); });
@@ -91,7 +95,34 @@ export class MaterialView {
     this._downloads();
     $("save-name").value = `${name.replace(/[^A-Za-z0-9_.-]/g, "-").slice(0, 100)}-copy`;
     $("glsl-snippet").value = "";
+    this._sampling();
     this.opts.onChange();
+  }
+
+  /** Environment sampling: the server's GGX mixture for catalog materials when asked, else cosine. */
+  async _sampling() {
+    const out = $("env-is-note");
+    const env = this.sphere.lighting === "environment";
+    const name = this.name;
+    if (!env || !$("env-is").checked || !this.nb) {
+      this.sphere.renderer.setSampling(null);
+      note(out, env ? "cosine-weighted samples" : "");
+      this.sphere.schedule();
+      return;
+    }
+    try {
+      if (!this.opts.features.importance) throw new Error("the server has no importance-sampling fits");
+      if (name.includes("~")) throw new Error("sampling parameters are served for library materials only");
+      const doc = await api.importance(name, "ggx");
+      if (name !== this.name) return;
+      const p = doc.parameters;
+      this.sphere.renderer.setSampling({ alpha: p.alpha, weight: p.weight });
+      note(out, `GGX visible normals, alpha ${(+p.alpha).toPrecision(3)}, weight ${(+p.weight).toFixed(2)}; cosine otherwise`);
+    } catch (e) {
+      this.sphere.renderer.setSampling(null);
+      note(out, `cosine-weighted samples (${message(e)})`, "info");
+    }
+    this.sphere.schedule();
   }
 
   _plots() {

@@ -19,7 +19,7 @@ def _finite_list(values: list[float]) -> list[float]:
     return values
 
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+T = Annotated[float, Field(ge=-10, le=11, allow_inf_nan=False)]
 Latent = Annotated[
     list[float],
     Field(min_length=1, max_length=MAX_LATENT, description="latent vector (32 numbers)"),
@@ -48,7 +48,8 @@ class DecodeOut(BaseModel):
 class InterpolateIn(Strict):
     a: MaterialName | Latent
     b: MaterialName | Latent
-    t: Finite | Annotated[list[Finite], Field(min_length=1, max_length=64)] = 0.5
+    t: T | Annotated[list[T], Field(min_length=1, max_length=64)] = 0.5
+    """0 = a, 1 = b; values outside [0, 1] extrapolate (within [-10, 11])"""
     space: Literal["latent", "weights"] = "latent"
 
 

@@ -19,9 +19,9 @@ from training.weights import NetworkWeights
 
 
 def to_display_u8(linear: np.ndarray, gamma: float = 2.2) -> np.ndarray:
-    """(H, W, 3) linear radiance -> uint8 sRGB-ish display values: round(255 clip(L, 0, 1)^(1/g)),
-    the quantised ``training.render.to_display``."""
-    v = np.clip(linear, 0.0, 1.0) ** (1.0 / gamma)
+    """(H, W, 3) linear radiance -> uint8 display values: round(255 clip(L, 0, 1)^(1/g)),
+    the quantised ``training.render.to_display`` (NaN shown black, +Inf white)."""
+    v = np.clip(np.nan_to_num(linear, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0) ** (1.0 / gamma)
     return np.round(v * 255.0).astype(np.uint8)
 
 

@@ -63,7 +63,10 @@ class LatentService:
 
     def decode(self, latents: np.ndarray, names: list[str] | None = None) -> list[NetworkWeights]:
         """(K, latent_dim) -> K NetworkWeights (decoder output, documented flat order)."""
-        flat = np.asarray(self.bundle.decode(np.asarray(latents, dtype=np.float32)))
+        try:
+            flat = np.asarray(self.bundle.decode(np.asarray(latents, dtype=np.float32)))
+        except ValueError as e:  # e.g. an interpolated latent that overflowed float32
+            raise Invalid(f"cannot decode: {e}") from None
         names = names or [""] * len(flat)
         return [
             NetworkWeights.from_flat(f, name=n, source="decoded from a latent (autoencoder)")

@@ -88,6 +88,7 @@ def test_interpolate_weight_space_mixes_original_weights(client, need_bundle):
         ({"a": "chrome", "b": [0.0] * 5}, 422, "expected 32"),
         ({"a": "chrome", "b": "nickel", "t": list(range(65))}, 422, "at most 64"),
         ({"a": "chrome", "b": "nickel", "space": "pixels"}, 422, "'latent' or 'weights'"),
+        ({"a": "chrome", "b": "nickel", "t": 1e30}, 422, "less than or equal to 11"),
     ],
 )
 def test_interpolate_errors(client, need_bundle, body, status, msg):

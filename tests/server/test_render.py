@@ -104,6 +104,14 @@ def test_render_bad_parameters_are_422(client, query, msg):
     assert msg in str(r.json()["detail"])
 
 
+def test_non_finite_radiance_is_shown_black_or_white():
+    from server.render.service import to_display_u8
+
+    lin = np.array([[[np.nan, np.inf, -np.inf], [0.5, 2.0, -1.0]]], dtype=np.float32)
+    u8 = to_display_u8(lin)
+    assert u8.tolist() == [[[0, 255, 0], [round(255 * 0.5 ** (1 / 2.2)), 255, 0]]]
+
+
 def test_render_unknown_material_is_404(client):
     assert client.get("/api/render?material=unobtainium").status_code == 404
 

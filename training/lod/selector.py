@@ -131,6 +131,11 @@ def choose(
             f"no cheaper candidate has SSIM loss <= {budget:g} at {table_px} px "
             f"({lighting}); the full 675-weight network is used"
         )
+    elif pick["candidate"] == FULL:
+        why = (
+            f"only the full 675-weight network has SSIM loss <= {budget:g} at {table_px} px "
+            f"({lighting}): {pick['ssim_loss']:.4g}"
+        )
     else:
         why = (
             f"{pick['candidate']} is the cheapest candidate with SSIM loss <= {budget:g} at "

@@ -45,11 +45,11 @@ class TableConfig:
     """distillation pairs per material (Rusinkiewicz sampling of the teacher)"""
     holdout: int = 20_000
     """held-out pairs for early stopping of the distillation"""
-    max_epochs: int = 8
+    max_epochs: int = 12
     """distillation epochs (one-cycle schedule)"""
     batch_size: int = 1024
     """pairs per Adam step"""
-    lr: float = 5e-3
+    lr: float = 2e-3
     """peak learning rate of the distillation"""
     analytic_samples: int = 20_000
     """pairs the analytic models are fitted on (a subset of the distillation set)"""
@@ -110,6 +110,9 @@ def _save(doc, cfg, command, done, timing, out: Path, weights: dict, weights_out
     )
     doc["runs"] = runs
     doc["config"] = dataclasses.asdict(cfg)
+    doc["fit_config"] = {
+        k: v for k, v in cfg.fit_config((21, 21)).to_dict().items() if k not in ("hidden", "extra")
+    }
     doc["lightings"] = list(LIGHTINGS)
     doc["metric"] = (
         "display-space SSIM / MAE (training.evaluate.image_metrics) of the "

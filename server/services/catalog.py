@@ -98,19 +98,20 @@ class Catalog:
         return set(self._static)
 
     def entries(self) -> list[Entry]:
-        saved = [self._saved_entry(s) for s in self.store.all()]
+        saved = [self._saved_entry(s["name"], s["latent"]) for s in self.store.summaries()]
         return [*self._static.values(), *saved]
 
-    def _saved_entry(self, s) -> Entry:
-        lat = s.latent
-        return Entry(s.name, "user", False, False, True, lat, None, None, None, None)
+    @staticmethod
+    def _saved_entry(name: str, latent: np.ndarray | None) -> Entry:
+        return Entry(name, "user", False, False, True, latent, None, None, None, None)
 
     def entry(self, name: str) -> Entry:
         _valid(name)
         if name in self._static:
             return self._static[name]
         try:
-            return self._saved_entry(self.store.get(name))
+            s = self.store.get(name)
+            return self._saved_entry(s.name, s.latent)
         except NotFound:
             pass
         raise NotFound(f"unknown material {name!r} ({len(self._static)} built-in materials)")

@@ -107,6 +107,20 @@ class SavedStore:
             rows = cur.fetchall()
         return [self._row(r) for r in rows]
 
+    def summaries(self) -> list[dict]:
+        """name, created, hidden, latent of every saved material, without reading the weights
+        (what listings need)."""
+        with self._lock:
+            cur = self.db.execute(
+                "SELECT name, created, hidden, latent FROM saved_materials ORDER BY created, name"
+            )
+            rows = cur.fetchall()
+        return [
+            {"name": n, "created": c, "hidden": json.loads(h),
+             "latent": None if lat is None else np.frombuffer(lat, dtype="<f4").copy()}
+            for n, c, h, lat in rows
+        ]  # fmt: skip
+
     def names(self) -> set[str]:
         with self._lock:
             return {r[0] for r in self.db.execute("SELECT name FROM saved_materials")}

@@ -51,7 +51,16 @@ def save(body: SaveIn, catalog: CatalogDep, latent: LatentDep, store: StoreDep) 
 
 @router.get("/library")
 def list_saved(store: StoreDep) -> SavedList:
-    items = [saved_out(s) for s in store.all()]
+    items = [
+        SavedOut(
+            name=s["name"],
+            created=s["created"],
+            latent=None if s["latent"] is None else [float(v) for v in s["latent"]],
+            hidden=s["hidden"],
+            url=f"/api/materials/{quote(s['name'])}",
+        )
+        for s in store.summaries()
+    ]
     return SavedList(count=len(items), materials=items)
 
 

@@ -153,7 +153,7 @@ async function main() {
   // the other views create their WebGL contexts when first shown
   let interp = null, compare = null;
   Object.defineProperty(app, "interp", {
-    get: () => (interp ??= new InterpolateView(mlp, { features: app.features, onChange: syncUrl, onOpen: (nb, name) => { showView("material"); app.material.show(nb, name); } })),
+    get: () => (interp ??= new InterpolateView(mlp, { features: app.features, onChange: syncUrl, onOpen: (nb, name, latent) => { showView("material"); app.material.show(nb, name, latent); } })),
   });
   Object.defineProperty(app, "compare", { get: () => (compare ??= new CompareView(mlp)) });
   $("tab-map").addEventListener("click", () => { showView("map"); syncUrl(); });

@@ -32,6 +32,7 @@ REPO = Path(__file__).resolve().parents[2]
 RESULTS = REPO / "benchmarks" / "results"
 sys.path.insert(0, str(Path(__file__).parent))
 from conftest import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
+from pixels import ENV_JS, decode  # noqa: E402
 
 FRAMES_JS = """async ([name, size, variant, repeats]) => {
   const S = await import('/gl/sphere.js'); const api = await import('/api.js');
@@ -207,6 +208,7 @@ def main(argv: list[str] | None = None) -> int:
             for space in spaces:
                 work = page.evaluate(WORK_JS, [a, b, space, values])
                 out[f"slider_step_{space}"]["work only (no compositor)"] = _summary(work)
+            out["environment"] = _environment(page, url)
             page.goto(f"{url}/?material={b}", wait_until="commit")
             page.wait_for_function(
                 "(document.querySelector('#sphere').dataset.variant || '') === 'baked'"
@@ -230,6 +232,35 @@ def main(argv: list[str] | None = None) -> int:
     _chart(out, args.out.with_suffix(".png"))
     print(json.dumps(out, indent=1))
     return 0
+
+
+def _environment(page, url: str, name: str = "blue-acrylic", size: int = 64) -> dict | str:
+    """RMSE (8-bit levels) at 16..256 samples per pixel, importance vs cosine sampling, against
+    a 2048-sample importance-sampled reference; and the time per 16-sample pass."""
+    import httpx
+    import numpy as np
+
+    r = httpx.get(f"{url}/api/materials/{name}/importance-sampling?model=ggx")
+    if r.status_code != 200:
+        return f"not measured: no importance-sampling parameters ({r.status_code})"
+    p = r.json()["parameters"]
+    smp = {"alpha": p["alpha"], "weight": p["weight"]}
+
+    def env(frames, sampling, seed=0):
+        t0 = time.perf_counter()
+        _, b64 = page.evaluate(ENV_JS, [name, size, frames, sampling, seed])
+        return decode(b64, size).astype(np.float64), (time.perf_counter() - t0) / frames
+
+    ref, _ = env(128, smp)
+    out = {"material": name, "size": size, "parameters": smp, "rmse": {}}
+    for frames in (1, 4, 16):
+        row = {}
+        for label, s in (("importance", smp), ("cosine", None)):
+            img, per_pass = env(frames, s, 10_000)
+            row[label] = float(np.sqrt(((img - ref) ** 2).mean()))
+            row[f"{label}_ms_per_16_samples"] = per_pass * 1000
+        out["rmse"][f"{16 * frames} spp"] = row
+    return out
 
 
 def _chart(out: dict, path: Path) -> None:

@@ -30,6 +30,24 @@ RENDER_JS = """async ([name, size, variant, theta, phi, exposure]) => {
   return btoa(s);
 }"""
 
+ENV_JS = """async ([name, size, frames, sampling, seed]) => {
+  const S = await import('/gl/sphere.js'); const api = await import('/api.js');
+  const c = document.createElement('canvas'); c.width = c.height = size;
+  const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant: 'baked'});
+  r.setMaterial(await api.weights(name));
+  r.setSampling(sampling);
+  r.envSeed = seed || 0;
+  let n = 0;
+  for (let k = 0; k < frames; k++) n = r.stepEnvironment(1, 16);
+  const d = r.readPixels();
+  r.gl.getExtension('WEBGL_lose_context')?.loseContext();
+  let s = '';
+  for (let k = 0; k < d.length; k += 8192) s += String.fromCharCode(...d.subarray(k, k + 8192));
+  return [n, btoa(s)];
+}"""
+"""Progressive environment render: [name, size, frames of 16 samples, sampling | null, seed]
+-> [samples per pixel, base64 RGBA8]."""
+
 
 def decode(b64: str, size: int) -> np.ndarray:
     """base64 RGBA8 (rows top to bottom) -> (size, size, 3) uint8."""

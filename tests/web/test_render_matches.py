@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pixels import torch_reference, webgl_render
+from pixels import ENV_JS, torch_reference, webgl_render
 
 from training.library import Library
 
@@ -108,23 +108,6 @@ def test_webgl_sphere_matches_torch_reference(page, web_data_dir, variant):
         assert want.max() > 20, f"{name}: reference render is black"
         assert diff.mean() <= 0.05 and diff.max() <= 2, "; ".join(report)
     print("; ".join(report))
-
-
-ENV_JS = """async ([name, size, frames, sampling, seed]) => {
-  const S = await import('/gl/sphere.js'); const api = await import('/api.js');
-  const c = document.createElement('canvas'); c.width = c.height = size;
-  const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant: 'baked'});
-  r.setMaterial(await api.weights(name));
-  r.setSampling(sampling);
-  r.envSeed = seed || 0;
-  let n = 0;
-  for (let k = 0; k < frames; k++) n = r.stepEnvironment(1, 16);
-  const d = r.readPixels();
-  r.gl.getExtension('WEBGL_lose_context')?.loseContext();
-  let s = '';
-  for (let k = 0; k < d.length; k += 8192) s += String.fromCharCode(...d.subarray(k, k + 8192));
-  return [n, btoa(s)];
-}"""
 
 
 def test_environment_accumulation_converges_to_torch_reference(page, web_data_dir):

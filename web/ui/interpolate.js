@@ -22,7 +22,7 @@ const STRIP_SIZE = 96;
 const $ = (id) => /** @type {any} */ (document.getElementById(id));
 
 export class InterpolateView {
-  /** @param {string} mlp @param {{onChange: () => void, onOpen: (nb: Nbrdf, name: string) => void, features: {bundle: boolean, why: string}}} opts */
+  /** @param {string} mlp @param {{onChange: () => void, onOpen: (nb: Nbrdf, name: string, latent: number[] | null) => void, features: {bundle: boolean, why: string}}} opts */
   constructor(mlp, opts) {
     this.opts = opts;
     const frame = (/** @type {string} */ id) => (/** @type {number} */ ms, /** @type {string} */ info) => { $(id).textContent = `${ms.toFixed(1)} ms (${info})`; };
@@ -47,7 +47,9 @@ export class InterpolateView {
       this.load($("interp-a").value.trim(), $("interp-b").value.trim(), this.t, $("interp-c").value.trim(), this.s);
     });
     $("interp-show-weights").addEventListener("change", () => this._showWeights($("interp-show-weights").checked));
-    $("interp-open").addEventListener("click", () => this.latentView.renderer.material && this.opts.onOpen(this.latentView.renderer.material, this.latentView.key));
+    /** @type {number[] | null} the latent of the image in the latent view */
+    this.latent = null;
+    $("interp-open").addEventListener("click", () => this.latentView.renderer.material && this.opts.onOpen(this.latentView.renderer.material, this.latentView.key, this.latent));
   }
 
   /** Show or hide the direct weight interpolation (rendered only while shown). @param {boolean} on */
@@ -137,6 +139,7 @@ export class InterpolateView {
       if (c && out.latents) out = await api.interpolate(out.latents[0], c, s, "latent");
       if (seq !== this.seq) return;
       this.latentView.setMaterial(out.nbrdf[0], key, { preview: true });
+      this.latent = out.latents?.[0] ?? null;
       this.shown.latent = t;
       const flags = out.flags?.[0] ?? {};
       const warn = Object.entries(flags).filter(([, v]) => v === true).map(([k]) => k.replaceAll("_", " "));

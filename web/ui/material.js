@@ -84,9 +84,14 @@ export class MaterialView {
     }
   }
 
-  /** Show given weights (a catalog material or an interpolated one). @param {Nbrdf} nb @param {string} name */
-  show(nb, name) {
+  /**
+   * Show given weights (a catalog material or an interpolated one).
+   * @param {Nbrdf} nb @param {string} name @param {number[] | null} [latent] its latent, if decoded
+   */
+  show(nb, name, latent = null) {
     this.nb = nb;
+    /** @type {number[] | null} saved with the material (the server then has its sampling parameters) */
+    this.latent = latent;
     this.name = name;
     $("material-title").textContent = name;
     note($("material-note"), "");
@@ -146,6 +151,16 @@ export class MaterialView {
       ["Phong sampling parameters", api.importanceUrl(this.name, "phong") + "&download=true"],
     ];
     const catalog = !this.name.includes("~");
+    if (!catalog && this.nb) {   // not on the server: the weights as a file made here
+      const blob = new Blob([JSON.stringify(toDocument(this.nb))], { type: "application/json" });
+      const a = document.createElement("a");
+      a.textContent = ".nbrdf.json (made here)";
+      a.href = URL.createObjectURL(blob);
+      a.download = `${this.name.replace(/[^A-Za-z0-9_.-]/g, "-")}.nbrdf.json`;
+      const li = document.createElement("li");
+      li.append(a);
+      list.append(li);
+    }
     for (const [label, href] of links) {
       const li = document.createElement("li");
       const a = document.createElement("a");
@@ -161,7 +176,8 @@ export class MaterialView {
     const name = $("save-name").value.trim();
     const out = $("save-note");
     try {
-      await busy($("save-form"), api.save(name, { weights: toDocument({ ...this.nb, name }) }));
+      const what = this.latent ? { latent: this.latent } : { weights: toDocument({ ...this.nb, name }) };
+      await busy($("save-form"), api.save(name, what));
       note(out, `saved as ${name}: it is in the map and at /?material=${name}`, "ok");
       this.opts.onChange();
       document.dispatchEvent(new CustomEvent("library-changed"));

@@ -91,17 +91,44 @@ class GLRenderer:
         """(size, size, 3) float32 linear radiance of the NBRDF sphere."""
         hidden = weights.hidden
         prog, vao = self._program(("nbrdf", hidden), shaders.nbrdf_fragment(hidden))
+        self._ubo_write(weights)
+        prog["NBRDFWeights"].binding = 0
+        if "anisotropic" in prog:
+            prog["anisotropic"].value = bool(weights.anisotropic)
+        return self._draw(prog, vao, params)
+
+    def evaluate_pairs(self, weights: NetworkWeights, wi: np.ndarray, wo: np.ndarray) -> np.ndarray:
+        """(N, 3) wi, wo local frame -> (N, 3) float32 f_r computed by the shared GLSL, one
+        fragment per pair (N <= the largest texture width)."""
+        n = len(wi)
+        prog, vao = self._program(("pairs", weights.hidden), shaders.pairs_fragment(weights.hidden))
+        dirs = np.stack([wi, wo]).astype("f4")  # (2, N, 3): texture rows
+        tex = self.ctx.texture((n, 2), 3, dirs.tobytes(), dtype="f4")
+        tex.filter = (self.mgl.NEAREST, self.mgl.NEAREST)
+        out = self.ctx.texture((n, 1), 4, dtype="f4")
+        fbo = self.ctx.framebuffer(color_attachments=[out])
+        try:
+            self._ubo_write(weights)
+            prog["NBRDFWeights"].binding = 0
+            tex.use(0)
+            prog["dirs"].value = 0
+            prog["anisotropic"].value = bool(weights.anisotropic)
+            fbo.use()
+            vao.render(self.mgl.TRIANGLE_STRIP)
+            res = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
+        finally:
+            for obj in (fbo, out, tex):
+                obj.release()
+        return res.reshape(n, 4)[:, :3].copy()
+
+    def _ubo_write(self, weights: NetworkWeights) -> None:
         data = glsl.pack_ubo(weights)
         if self._ubo is None or self._ubo.size != len(data):
             if self._ubo is not None:
                 self._ubo.release()
             self._ubo = self.ctx.buffer(reserve=len(data))
         self._ubo.write(data)
-        prog["NBRDFWeights"].binding = 0
         self._ubo.bind_to_uniform_block(0)
-        if "anisotropic" in prog:
-            prog["anisotropic"].value = bool(weights.anisotropic)
-        return self._draw(prog, vao, params)
 
     def render_ggx(self, ggx: GGXParams, params: RenderParams) -> np.ndarray:
         """(size, size, 3) float32 linear radiance of the analytic GGX sphere."""

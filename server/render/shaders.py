@@ -67,6 +67,23 @@ vec3 material_fr(vec3 wi, vec3 wo) {
 """
 
 
+PAIRS_MAIN = """
+uniform sampler2D dirs;   // row 0: wi, row 1: wo (RGB32F), one column per direction pair
+uniform bool anisotropic;
+out vec4 color;
+void main() {
+    int i = int(gl_FragCoord.x);
+    color = vec4(nbrdf_fr(texelFetch(dirs, ivec2(i, 0), 0).xyz,
+                          texelFetch(dirs, ivec2(i, 1), 0).xyz, anisotropic), 1.0);
+}
+"""
+
+
+def pairs_fragment(hidden: tuple[int, ...]) -> str:
+    """One fragment per (wi, wo) pair: f_r from the shared GLSL (golden-vector checks)."""
+    return glsl.header("gl330", hidden) + glsl.mlp_source() + PAIRS_MAIN
+
+
 def nbrdf_fragment(hidden: tuple[int, ...]) -> str:
     return glsl.header("gl330", hidden) + glsl.mlp_source() + NBRDF_MATERIAL + SPHERE_MAIN
 

@@ -141,3 +141,18 @@ def test_concurrent_renders_are_serialised_and_correct(client):
         images = list(pool.map(lambda p: renders.renderer_call(w, p), params))
     for p, img in zip(params, images):
         np.testing.assert_array_equal(img, renders.renderer_call(w, p))
+
+
+def test_server_gl_context_reproduces_the_golden_vectors(client):
+    """The render service's own context and GL thread, one fragment per golden direction pair."""
+    from training import golden
+
+    doc = golden.load()
+    w = nbrdf_json.from_document(doc["nbrdf"])
+    wi = np.array([c["wi"] for c in doc["cases"]], dtype=np.float32)
+    wo = np.array([c["wo"] for c in doc["cases"]], dtype=np.float32)
+    renders = client.app.state.renders
+    fr = renders._run(renders.renderer.evaluate_pairs, w, wi, wo)
+    ref = np.array([c["fr"] for c in doc["cases"]])
+    np.testing.assert_allclose(fr, ref, rtol=2e-4, atol=2e-5)
+    assert (ref > 0).sum() > 100  # mostly lit pairs, not a trivially zero comparison

@@ -44,7 +44,17 @@ def test_map_shows_every_material(open_page, server):
         p.page.fill("#map-search", "gold")
         hits = p.page.locator("#map-results button").all_inner_texts()
         assert hits and all("gold" in h for h in hits)
-        p.page.locator("#map-canvas").hover(position={"x": 200, "y": 200})
+        # hovering a dot previews that material
+        x, y = p.page.evaluate(
+            "name => { const m = window.nbrdf.map; const pt = m.points.find(q => q.name === name);"
+            " return m._transform()(pt); }",
+            A,
+        )
+        p.page.locator("#map-canvas").hover(position={"x": x, "y": y})
+        p.page.wait_for_function(
+            f"!document.querySelector('#map-tip').hidden"
+            f" && document.querySelector('#map-tip').innerText.includes({A!r})"
+        )
         p.screenshot(f"map-{tag}")
 
 

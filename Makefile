@@ -39,5 +39,9 @@ test: install-dev lint
 	$(BIN)/python -m pytest -q --timeout=900
 	node --test web/tests/
 
+# a new user's first run: fresh clone, `make run`, health, materials, render, page (scripts/smoke.py)
+smoke: install-dev
+	$(BIN)/python scripts/smoke.py
+
 bench: install-dev data
 	$(BIN)/nbrdf bench

@@ -114,15 +114,15 @@ def cmd_bench(args) -> int:
         print(f"note: {gl_path} missing; run `nbrdf bench-gl` for moderngl frame times")
     written = charts.write_all(table, costs, gl, res)
     written += savings.write(table, costs, gl, res)
-    if args.stability:
-        from training.lod import stability
-
-        written += stability.write_sections(res, args.data_dir, table)
     if args.docs:
         from training.lod.docs import update_section
 
         update_section(args.docs, table, costs, gl, res)
         written.append(args.docs)
+    if args.stability:
+        from training.lod import stability
+
+        written += stability.write_sections(res, args.data_dir, table)
     for p in written:
         print("wrote", p)
     return 0

@@ -30,15 +30,15 @@ def split_test_names() -> list[str]:
 
 
 def sample_scene(data_dir: str | os.PathLike | None = None) -> list[SceneMaterial]:
-    """The 20 test-split materials and the measured RGL materials with a released network."""
+    """The measured RGL materials with a released network, then the 20 test-split materials."""
     from training.data import default_data_dir
     from training.library import Library
 
     data_dir = Path(data_dir or default_data_dir())
     lib = set(Library(data_dir).names())
-    out = [SceneMaterial(n, n) for n in split_test_names() if n in lib]
+    out = []
     for p in sorted((data_dir / "rgl-measured").glob("*.bsdf")):
         name = p.name[: -len(".bsdf")]
         if name in lib:
             out.append(SceneMaterial(name, str(p)))
-    return out
+    return out + [SceneMaterial(n, n) for n in split_test_names() if n in lib]

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 BIN_DEG = 10
-RANDOM_STARTS = 6
+RANDOM_STARTS = 5
 START_STEPS = 100
-START_PAIRS = 10_000
+START_PAIRS = 8_000
 START_RANGES = {
     "ggx": ("alpha", 0.003, 1.0),
     "blinn-phong": ("n", 1.0, 2e4),

@@ -44,7 +44,7 @@ def analytic_summary(rows: dict[str, dict[str, list]]) -> str:
     lines = [
         "Analytic fits to the measured RGL data from random starts (roughness / exponent drawn "
         "log-uniformly over its whole range, colours at the default start), 100 Adam steps of "
-        "the `training.baselines.fit` recipe (lr 0.05, cosine) on 10k pairs each, no L-BFGS. "
+        "the `training.baselines.fit` recipe (lr 0.05, cosine) on 8k pairs each, no L-BFGS. "
         "Spread = (worst - best) / best final loss; a failure is a non-finite loss or one "
         "more than 25 % above the best start.",
         "",

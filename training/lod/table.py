@@ -51,9 +51,9 @@ class TableConfig:
     """pairs per Adam step"""
     lr: float = 2e-3
     """peak learning rate of the distillation"""
-    analytic_samples: int = 20_000
+    analytic_samples: int = 8_000
     """pairs the analytic models are fitted on (a subset of the distillation set)"""
-    analytic_steps: int = 150
+    analytic_steps: int = 80
     """Adam steps per start of each analytic fit (then L-BFGS on the best start)"""
     seed: int = 0
     """seeds samples, inits and batch order"""
@@ -169,19 +169,16 @@ def build(
                 "best_epoch": res.best_epoch[j],
             }
             weights[f"{m.name}/{nbrdf_name(h)}"] = res.flat[j].numpy().astype(np.float32)
+    doc = _load(out)
     t1 = time.perf_counter()
-    for j in tqdm(range(len(scene)), desc="analytic fits"):
+    views = ViewSet(cfg.pixels, cfg.light_thetas_deg, cfg.env_samples)
+    for j, m in enumerate(tqdm(scene, desc="analytic fits, render + score")):
         for a in ANALYTIC:
             fb, rep = fit_baseline(
                 a, trains[j], cfg.analytic_samples, cfg.analytic_steps, seed=cfg.seed
             )
             models[j][a] = fb
             fits[j][a] = {k: rep[k] for k in ("loss", "params", "start_losses", "failed_starts")}
-    timing["analytic_s"] = round(time.perf_counter() - t1, 1)
-    doc = _load(out)
-    t1 = time.perf_counter()
-    views = ViewSet(cfg.pixels, cfg.light_thetas_deg, cfg.env_samples)
-    for j, m in enumerate(tqdm(scene, desc="render + score")):
         ref = models[j][FULL] if m.reference_kind == "teacher" else refs[j].brdf
         ref_views = views.render(ref)
         cands = {}
@@ -195,6 +192,6 @@ def build(
             "anisotropic": False,
             "candidates": cands,
         }
-        timing["render_score_s"] = round(time.perf_counter() - t1, 1)
+        timing["analytic_render_score_s"] = round(time.perf_counter() - t1, 1)
         _save(doc, cfg, command, scene[: j + 1], timing, out, weights, weights_out)
     return doc

@@ -116,6 +116,7 @@ const CSS = `
 .lod-table tr.lod-chosen td { background: #1c3326; font-weight: 600; }
 .bench-charts figure { margin: .6rem 0; }
 .bench-chart { max-width: 100%; background: #fff; }
+#lod-form input[type="number"] { width: 7rem; color: inherit; background: #15171a; border: 1px solid #444; }
 `;
 
 function install() {

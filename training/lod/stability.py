@@ -89,7 +89,7 @@ def mirror_like(table_cfg=None) -> list[dict]:
         out.append(
             {
                 "alpha": a,
-                "heldout_loss": res.heldout_loss[j],
+                "heldout_loss": getattr(res, "heldout_eq1", res.heldout_loss)[j],
                 "grazing_error": float(np.nanmean(err[8:, :])),
                 "overall_error": float(np.nanmean(err)),
                 "mirror_thetas_deg": [0, 30, 60, 75],

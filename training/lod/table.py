@@ -166,6 +166,7 @@ def build(
             models[j][nbrdf_name(h)] = res.model(j).to_weights(name=m.name)
             fits[j][nbrdf_name(h)] = {
                 "heldout_loss": res.heldout_loss[j],
+                "heldout_eq1": getattr(res, "heldout_eq1", res.heldout_loss)[j],
                 "best_epoch": res.best_epoch[j],
             }
             weights[f"{m.name}/{nbrdf_name(h)}"] = res.flat[j].numpy().astype(np.float32)

@@ -41,6 +41,11 @@ export class SphereView {
     this.onLight = opts.onLight;
     this.lastMs = 0;
     if (opts.interactive) this._interact();
+    canvas.addEventListener("webglcontextlost", (ev) => {
+      ev.preventDefault();
+      this.canvas.dataset.error = "context lost";
+      showError("the browser dropped this view's WebGL context (too many, or a GPU reset): reload the page", "WebGL");
+    });
   }
 
   /**

@@ -204,6 +204,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--epochs", type=_positive_int, default=10, help="batch: fixed epochs")
     bench.add_argument("--size", type=_positive_int, default=128, help="render size")
     bench.add_argument("--out", type=Path, default=None, help="JSON path (PNG beside it)")
+    bench.add_argument(
+        "--threads", type=_positive_int, default=2, help="torch threads (accuracy, merl)"
+    )
     bench.add_argument("--data-dir", type=Path, default=None)
     bench.set_defaults(func=cmd_bench)
 
@@ -271,14 +274,20 @@ def cmd_bench(args) -> int:
 
         methods = args.methods.split(",") if args.methods else bench_accuracy.METHODS_DEFAULT
         bench_accuracy.run(
-            [Path(p) for p in rgl], data_dir, out, methods, FitConfig(progress=False), proto
+            [Path(p) for p in rgl],
+            data_dir,
+            out,
+            methods,
+            FitConfig(progress=False, threads=args.threads),
+            proto,
         )
     elif args.which in ("merl", "batch"):
         from training.fit import bench_merl
 
         names = args.materials or list(bench_merl.DEFAULT_MERL)
         if args.which == "merl":
-            bench_merl.run_proxy(names, data_dir, out, proto, FitConfig(progress=False))
+            cfg = FitConfig(progress=False, threads=args.threads)
+            bench_merl.run_proxy(names, data_dir, out, proto, cfg)
         else:
             bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))
     else:

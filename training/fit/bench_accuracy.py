@@ -166,6 +166,9 @@ def chart(materials: dict, path: Path) -> None:
 
 
 def run(bsdfs: list[Path], data_dir: Path, out: Path, methods, cfg: FitConfig, proto) -> dict:
+    import torch
+
+    torch.set_num_threads(cfg.threads)
     doc = json.loads(out.read_text()) if out.is_file() else {"materials": {}}
     for b in bsdfs:
         name = b.name.removesuffix(".bsdf")

@@ -43,10 +43,13 @@ def tabulate(names, data_dir: Path, folder: Path) -> list[Path]:
 
 
 def run_proxy(names, data_dir: Path, out: Path, proto, cfg: FitConfig) -> dict:
+    import torch
+
     from training.evaluate import evaluate
     from training.fit import fit_to_file
     from training.formats import keras_h5, load_weights
 
+    torch.set_num_threads(cfg.threads)
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, path in zip(names, tabulate(names, data_dir, Path(tmp))):

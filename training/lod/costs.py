@@ -1,4 +1,4 @@
-"""Torch CPU cost of every LOD candidate: f_r evaluations per second (float32, 2 threads, best
+"""Torch CPU cost of every LOD candidate: f_r evaluations per second (float32, 1 thread, best
 of 3 passes over 1e6 direction pairs; ``training.fit.bench_sizes.eval_cost``), written to
 ``benchmarks/results/lod_costs.json`` by ``nbrdf bench --run``."""
 
@@ -19,7 +19,7 @@ def measure(n: int = 1_000_000, repeats: int = 3, seed: int = 0) -> dict:
     from training.lod.candidates import all_candidates
     from training.render import nbrdf_fr
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(1)  # see TableConfig.threads: 2 threads stall on the shared machine
     gen = torch.Generator().manual_seed(seed)
     out = {}
     for name, c in all_candidates().items():
@@ -40,7 +40,7 @@ def measure_torch(path: Path, command: str) -> dict:
 
     doc = {
         "command": command,
-        "what": "torch CPU f_r evaluations per second, float32, 2 threads, batch of 1e6 pairs",
+        "what": "torch CPU f_r evaluations per second, float32, 1 thread, batch of 1e6 pairs",
         "candidates": measure(),
         "machine": {"python": platform.python_version(), "cpu": platform.processor()},
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

@@ -61,7 +61,7 @@ def section(table: dict, costs_doc, gl_doc, res: Path) -> str:
     lines += [
         f"Costs (moderngl: `{gl_name}`, 256x256 sphere, median of "
         f"{(gl_doc or {}).get('repeats', '-')} frames; shading = frame - the frame of an empty "
-        "material; torch: float32, 2 threads, 1e6 pairs):",
+        "material; torch: float32, 1 thread, 1e6 pairs):",
         "",
         "| candidate | bytes | mult-adds | GL shading ms | GL frame ms | torch evals/s |",
         "|---|---|---|---|---|---|",

@@ -194,11 +194,13 @@ def analytic(res: Path, data_dir, n_starts: int = RANDOM_STARTS) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import torch
 
     from training.fit.dataset import build_training_set
     from training.lod.stability_report import analytic_summary
     from training.stability.report import write_section
 
+    torch.set_num_threads(1)
     rows = {}
     for name, ref, _ in _rgl(data_dir):
         train = build_training_set(ref, 60_000, "rusinkiewicz", 0, what=name)

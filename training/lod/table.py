@@ -57,6 +57,9 @@ class TableConfig:
     """Adam steps per start of each analytic fit (then L-BFGS on the best start)"""
     seed: int = 0
     """seeds samples, inits and batch order"""
+    threads: int = 1
+    """torch threads: 1, because on the shared 2-core machine two threads stalled each other
+    (a batched 8x8 step took 550 ms with 2 threads against 35 ms with 1, measured under load)"""
 
     def fit_config(self, hidden: tuple[int, ...]):
         from training.fit.config import FitConfig
@@ -72,6 +75,7 @@ class TableConfig:
             patience=None,
             seed=self.seed,
             progress=True,
+            threads=self.threads,
         )
 
 
@@ -140,7 +144,7 @@ def build(
     from training.fit.sources import open_source
     from training.fit.train import fit_sets
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(cfg.threads)
     t0 = time.perf_counter()
     teachers = [open_source(m.name, data_dir) for m in scene]
     refs = [

@@ -41,7 +41,7 @@ REQUIRED_FILES = ("manifest.json", "autoencoder.pt", "materials.json", "split.js
 OOD_MAHALANOBIS = 9.0
 """default out-of-distribution threshold on the Mahalanobis distance to the training latents;
 a bundle's ``latent_stats.json`` stores its own (``ood_mahalanobis``: the larger of the chi(32)
-99.9% quantile and 1.1 x the largest distance of any library material)"""
+99.9% quantile and 1.1 x the largest distance of a training material)"""
 DECODED_SOURCE = "decoded from its latent code by the default bundle's autoencoder"
 
 
@@ -196,17 +196,16 @@ def clamp_latents(bundle: Bundle, latents: np.ndarray, steps: int = 12) -> tuple
     z1 = mean + (z - mean) * scale[:, None]
     bad = np.array([c["non_physical"] for c in physical_check(bundle.decode(z1))])
     changed = scale < 1
-    for k in np.nonzero(bad)[0]:
-        lo, hi = 0.0, 1.0  # fraction of the way from the mean; 0 is physical by construction
-        for _ in range(steps):
+    idx = np.nonzero(bad)[0]
+    if len(idx):
+        lo, hi = np.zeros(len(idx)), np.ones(len(idx))  # fraction of the way from the mean
+        for _ in range(steps):  # bisection, all bad latents at once; 0 (the mean) is physical
             mid = 0.5 * (lo + hi)
-            cand = mean + (z1[k] - mean) * mid
-            if physical_check(bundle.decode(cand[None]))[0]["non_physical"]:
-                hi = mid
-            else:
-                lo = mid
-        z1[k] = mean + (z1[k] - mean) * lo
-        changed[k] = True
+            cand = mean + (z1[idx] - mean) * mid[:, None]
+            ko = np.array([c["non_physical"] for c in physical_check(bundle.decode(cand))])
+            hi, lo = np.where(ko, mid, hi), np.where(ko, lo, mid)
+        z1[idx] = mean + (z1[idx] - mean) * lo[:, None]
+        changed[idx] = True
     return z1.astype(np.float32), [bool(c) for c in changed]
 
 

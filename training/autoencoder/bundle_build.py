@@ -7,6 +7,7 @@ copies the checkpoint and split, and writes the manifest with input and file sha
 
 from __future__ import annotations
 
+import hashlib
 import json
 import platform
 import shutil
@@ -117,7 +118,9 @@ def build_bundle(
         "n": len(z_train),
         "what": "training latents with their RGB permutations",
     }
-    stats["ood_mahalanobis"] = _ood_threshold(stats, latents)
+    stats["ood_mahalanobis"] = _ood_threshold(
+        stats, latents[[i for i, s in enumerate(splits) if s == "train"]]
+    )
     (out_dir / "latent_stats.json").write_text(json.dumps(stats) + "\n")
     ref_idx = [names.index(n) for n in REFERENCE_MATERIALS]
     ref_lat = latents[ref_idx]
@@ -153,6 +156,11 @@ def build_bundle(
         "versions": _versions(),
         "training_report": _short_report(report),
         "inputs_sha256": inputs,
+        "latents_sha256": hashlib.sha256(
+            np.ascontiguousarray(np.round(latents, 6), dtype=np.float32).tobytes()
+        ).hexdigest(),
+        "latents_note": "changes whenever the autoencoder is retrained: anything trained on "
+        "the latents (importance_sampling.pt) must be retrained then",
         "files": files,
         "note": "materials shown from this bundle are decoded from their latent codes",
     }
@@ -178,7 +186,8 @@ _BUNDLE_FILES = {
 
 
 def _ood_threshold(stats: dict, latents: np.ndarray) -> float:
-    """max(chi(d) 99.9% quantile, 1.1 x the largest Mahalanobis distance of the library)."""
+    """max(chi(d) 99.9% quantile, 1.1 x the largest Mahalanobis distance of a training
+    material); unseen materials (test, RGL, Nielsen) may lie beyond it."""
     from scipy.stats import chi2
 
     mean, cov = np.asarray(stats["mean"]), np.asarray(stats["cov"])

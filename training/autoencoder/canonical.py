@@ -10,9 +10,12 @@ with unit j of another (matched-by-index first-layer rows have cosine ~0.06, opt
   (Hungarian assignment on the cosine similarity of their normalised incoming weights; layer
   2 is matched after layer 1 has been reordered).
 
-The network computes exactly the same f_r afterwards (up to float rounding). The output layer
-is not touched, so RGB-channel permutations commute with this. The reference is a mean
-canonical network built by iterative matching (``fit_reference``), stored in the checkpoint.
+The network computes exactly the same f_r afterwards (up to float rounding). The autoencoder
+uses the order only by default (``AEConfig.canonical_scale``): with the rescaling as well,
+training collapsed to decoding one mean material for every input (measured, 120 epochs).
+The output layer is not touched, so RGB-channel permutations commute with this. The
+reference is a mean canonical network built by iterative matching (``fit_reference``),
+stored in the checkpoint.
 """
 
 from __future__ import annotations
@@ -44,7 +47,8 @@ def normalise_scale(layers: list[list[np.ndarray]]) -> None:
 
 def _incoming(layers, j) -> np.ndarray:
     w, b = layers[j]
-    return np.concatenate([w, b[:, None]], 1)
+    rows = np.concatenate([w, b[:, None]], 1)
+    return rows / np.maximum(np.linalg.norm(rows, axis=1, keepdims=True), 1e-12)
 
 
 def align(layers: list[list[np.ndarray]], ref: list[list[np.ndarray]]) -> None:
@@ -58,8 +62,9 @@ def align(layers: list[list[np.ndarray]], ref: list[list[np.ndarray]]) -> None:
         layers[j + 1][0] = layers[j + 1][0][:, order]
 
 
-def canonicalise(flat: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """(K, 675) or (675,) flat weights -> same shape, canonical form w.r.t. ``reference``."""
+def canonicalise(flat: np.ndarray, reference: np.ndarray, scale: bool = True) -> np.ndarray:
+    """(K, 675) or (675,) flat weights -> same shape, canonical form w.r.t. ``reference``
+    (``scale=False``: hidden-unit order only; matching still uses normalised rows)."""
     x = np.asarray(flat, np.float32)
     single = x.ndim == 1
     x = x.reshape(-1, x.shape[-1])
@@ -67,20 +72,21 @@ def canonicalise(flat: np.ndarray, reference: np.ndarray) -> np.ndarray:
     out = []
     for row in x:
         layers = _layers(row)
-        normalise_scale(layers)
+        if scale:
+            normalise_scale(layers)
         align(layers, ref)
         out.append(_flat(layers))
     res = np.stack(out)
     return res[0] if single else res
 
 
-def fit_reference(flats: np.ndarray, iterations: int = 5) -> np.ndarray:
+def fit_reference(flats: np.ndarray, iterations: int = 5, scale: bool = True) -> np.ndarray:
     """(K, 675) training weights -> (675,) reference: start from the first network, then
     repeatedly align all to the reference and re-normalise their mean."""
     ref = _layers(flats[0])
     normalise_scale(ref)
     for _ in range(iterations):
-        aligned = [_layers(c) for c in canonicalise(flats, _flat(ref))]
+        aligned = [_layers(c) for c in canonicalise(flats, _flat(ref), scale)]
         ref = [
             [np.mean([a[j][0] for a in aligned], 0), np.mean([a[j][1] for a in aligned], 0)]
             for j in range(len(ref))

@@ -21,6 +21,9 @@ class AEConfig:
     canonical: bool = True
     """bring input weights to the function-preserving canonical form first (hidden-unit scale
     and order, ``training.autoencoder.canonical``); False = raw weights as in the paper"""
+    canonical_scale: bool = False
+    """with ``canonical``: also normalise each hidden unit's incoming weights to unit norm
+    (measured: training then collapses to one mean material, so off by default)"""
     loss: str = "image"
     """'image': MSE of gamma-tonemapped sphere renders (the paper); 'weights': MSE of the
     standardised weights (the baseline the paper reports as failing)"""
@@ -30,7 +33,7 @@ class AEConfig:
     """directional light inclination for the image loss (paper: 45 degrees, non-frontal)"""
     extra_light_phis_deg: tuple[float, ...] = ()
     """additional light azimuths (same inclination) rendered in the loss; empty = paper"""
-    epochs: int = 600
+    epochs: int = 300
     """passes over the augmented training set"""
     batch_size: int = 60
     """materials per optimisation step"""
@@ -42,7 +45,7 @@ class AEConfig:
     """AdamW weight decay"""
     input_noise: float = 0.02
     """std of Gaussian noise added to the standardised encoder input (denoising, regulariser)"""
-    mixup: float = 0.0
+    mixup: float = 0.5
     """fraction of each batch replaced by blends (1 - u) w_i + u w_j, u ~ U(0, 1), of two
     training networks (in canonical form, where blends are meaningful), with targets rendered
     from the blend itself; blends brighter than 1.5 x their brighter parent are dropped"""
@@ -50,15 +53,16 @@ class AEConfig:
     """gradient-norm clip"""
     permutations: bool = True
     """augment training materials with the 6 RGB-channel permutations"""
-    extra_data: bool = False
-    """also train on the RGL and Nielsen materials (reported separately)"""
+    extra_data: bool = True
+    """also train on the RGL and Nielsen materials (59 more networks; the MERL test split stays
+    unseen)"""
     seed: int = 0
     """torch / numpy seed of the run"""
-    threads: int = 2
-    """torch CPU threads (the machine has 2 cores)"""
-    checkpoint_every: int = 50
+    threads: int = 1
+    """torch CPU threads (1 is several times faster than 2 on the shared 2-core machine)"""
+    checkpoint_every: int = 20
     """epochs between checkpoints"""
-    eval_every: int = 100
+    eval_every: int = 20
     """epochs between test-set loss evaluations"""
 
     def to_dict(self) -> dict:

@@ -49,11 +49,30 @@ def pca_renders(
     return r_pca, r_tab, info
 
 
+def cached_pca_renders(
+    data: AEData, names: list[str], renderer: SphereRenderer, cache: Path | None
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """``pca_renders``, reusing ``cache`` (.npz) when it holds the same split and materials."""
+    import json
+
+    key = json.dumps({"train": data.split["train"], "test": names, "size": renderer.size})
+    if cache is not None and Path(cache).is_file():
+        blob = np.load(cache, allow_pickle=False)
+        if str(blob["key"]) == key:
+            return blob["pca"], blob["table"], json.loads(str(blob["info"]))
+    r_pca, r_tab, info = pca_renders(data, names, renderer)
+    if cache is not None:
+        Path(cache).parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(cache, key=key, pca=r_pca, table=r_tab, info=json.dumps(info))
+    return r_pca, r_tab, info
+
+
 def reconstruction_table(
     data: AEData,
     models: dict[str, Path],
     with_pca: bool = True,
     names: list[str] | None = None,
+    pca_cache: Path | None = None,
 ) -> tuple[dict, dict[str, np.ndarray], np.ndarray]:
     """Metrics of each AE in ``models`` (label -> autoencoder.pt) and of PCA on ``names``
     (default: the test split). Returns (results, renders by method, reference renders)."""
@@ -67,7 +86,7 @@ def reconstruction_table(
         renders[label] = ae_renders(path, flat, renderer)
         results[label] = summarise(image_metrics(renders[label], ref), names)
     if with_pca:
-        r_pca, r_tab, info = pca_renders(data, names, renderer)
+        r_pca, r_tab, info = cached_pca_renders(data, names, renderer, pca_cache)
         renders["pca"] = r_pca
         results["pca"] = summarise(image_metrics(r_pca, ref), names)
         results["pca"]["info"] = info

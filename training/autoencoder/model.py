@@ -45,6 +45,7 @@ class NBRDFAutoencoder(nn.Module):
         self.register_buffer("std", torch.ones(n_params))
         self.register_buffer("reference", torch.zeros(n_params))
         self.canonical = False
+        self.canonical_scale = True
         """encode_numpy / Bundle.encode canonicalise inputs w.r.t. ``reference`` first"""
 
     def set_normalisation(self, flat: Tensor) -> None:

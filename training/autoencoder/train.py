@@ -31,6 +31,7 @@ def build_model(cfg: AEConfig) -> NBRDFAutoencoder:
         n_weights(cfg.nbrdf_hidden), cfg.latent_dim, cfg.encoder_hidden, cfg.decoder_hidden
     )
     model.canonical = bool(cfg.canonical)
+    model.canonical_scale = bool(cfg.canonical_scale)
     return model
 
 
@@ -77,8 +78,9 @@ class Trainer:
         base, test = data.stack(self.train_names), data.stack(data.split["test"])
         reference = np.zeros(base.shape[1], np.float32)
         if cfg.canonical:
-            reference = fit_reference(data.stack(data.split["train"]))
-            base, test = canonicalise(base, reference), canonicalise(test, reference)
+            sc = cfg.canonical_scale
+            reference = fit_reference(data.stack(data.split["train"]), scale=sc)
+            base, test = canonicalise(base, reference, sc), canonicalise(test, reference, sc)
         perms = PERMUTATIONS if cfg.permutations else PERMUTATIONS[:1]
         self.x = torch.from_numpy(np.concatenate([permute_flat(base, p) for p in perms], 0))
         self.x_test = torch.from_numpy(test)
@@ -232,7 +234,9 @@ def encode_numpy(model: NBRDFAutoencoder, flat: np.ndarray) -> np.ndarray:
     """(K, 675) raw weights -> (K, latent), canonicalised first when the model says so."""
     flat = np.asarray(flat, np.float32)
     if model.canonical:
-        flat = canonicalise(flat.reshape(-1, flat.shape[-1]), model.reference.numpy())
+        flat = canonicalise(
+            flat.reshape(-1, flat.shape[-1]), model.reference.numpy(), model.canonical_scale
+        )
     with torch.no_grad():
         return model.encode(torch.as_tensor(np.asarray(flat, np.float32))).numpy()
 

@@ -25,9 +25,16 @@ def _add_train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--batch-size", type=int, default=None)
     p.add_argument("--input-noise", type=float, default=None)
     p.add_argument("--mixup", type=float, default=None, help="fraction of blended networks")
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default 1)")
+    p.add_argument("--grad-clip", type=float, default=None)
+    p.add_argument(
+        "--canonical-scale", action="store_true", help="also rescale hidden units (collapses)"
+    )
     p.add_argument("--raw-weights", action="store_true", help="no canonical form (paper)")
     p.add_argument("--loss", choices=("image", "weights"), default=None)
-    p.add_argument("--extra-data", action="store_true", help="also train on RGL + Nielsen")
+    p.add_argument(
+        "--no-extra-data", action="store_true", help="train on the 80 MERL materials only"
+    )
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--no-resume", action="store_true", help="ignore an existing checkpoint")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -50,6 +57,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--weights-model", type=Path, default=None, help="AE trained on weights")
     e.add_argument("--extra-model", type=Path, default=None, help="AE trained with RGL+Nielsen")
     e.add_argument("--no-pca", action="store_true")
+    e.add_argument(
+        "--pca-cache",
+        type=Path,
+        default=Path("runs/pca_cache.npz"),
+        help="reuse the PCA renders (same split) from here; computed and saved when absent",
+    )
     e.add_argument(
         "--train-report",
         type=Path,
@@ -74,7 +87,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.set_defaults(func=cmd_maps)
 
     s = sub.add_parser("ae-stability", help="decode extrapolations / Gaussian latents, flag")
-    s.add_argument("--n", type=int, default=200, help="Gaussian latents per sigma")
+    s.add_argument("--n", type=int, default=100, help="Gaussian latents per sigma")
     s.add_argument("--bundle-dir", type=Path, default=None)
     s.add_argument("--results", type=Path, default=RESULTS)
     s.set_defaults(func=cmd_stability)
@@ -84,12 +97,23 @@ def _config(args):
     from training.autoencoder.config import AEConfig
 
     cfg = AEConfig()
-    for key in ("epochs", "lr", "batch_size", "loss", "seed", "input_noise", "mixup"):
+    for key in (
+        "epochs",
+        "lr",
+        "batch_size",
+        "loss",
+        "seed",
+        "input_noise",
+        "mixup",
+        "threads",
+        "grad_clip",
+    ):
         val = getattr(args, key, None)
         if val is not None:
             setattr(cfg, key, val)
-    cfg.extra_data = bool(args.extra_data)
+    cfg.extra_data = not args.no_extra_data
     cfg.canonical = not args.raw_weights
+    cfg.canonical_scale = bool(args.canonical_scale)
     return cfg
 
 
@@ -169,7 +193,9 @@ def cmd_bench(args) -> int:
         models["ae_weight_loss"] = args.weights_model
     if args.extra_model:
         models["ae_image_loss_extra_data"] = args.extra_model
-    results, renders, ref = reconstruction_table(data, models, with_pca=not args.no_pca)
+    results, renders, ref = reconstruction_table(
+        data, models, with_pca=not args.no_pca, pca_cache=args.pca_cache
+    )
     train_res, _, _ = reconstruction_table(
         data, {"ae_image_loss": models["ae_image_loss"]}, False, data.split["train"]
     )

@@ -38,6 +38,7 @@ test: install-dev lint
 	$(BIN)/nbrdf vectors --check
 	$(BIN)/python -m pytest -q --timeout=900
 	node --test web/tests/
+	$(BIN)/python scripts/smoke.py
 
 # a new user's first run: fresh clone, `make run`, health, materials, render, page (scripts/smoke.py)
 smoke: install-dev

@@ -143,7 +143,7 @@ def main() -> int:
                     fail(f"no /api/health after {timeout:.0f} s", log)
                 time.sleep(2)
         print(f"smoke: up after {time.monotonic() - t0:.0f} s: {health['loaded']}", flush=True)
-        materials = json.loads(get(f"{base}/api/materials"))
+        materials = json.loads(get(f"{base}/api/materials"))["materials"]
         if not materials:
             fail("/api/materials is empty")
         name = materials[0]["name"]

@@ -109,6 +109,7 @@ def _save(doc, cfg, command, done, timing, out: Path, weights: dict, weights_out
             "command": command,
             "materials": [m.name for m in done],
             "timing_s": {k: v for k, v in timing.items() if k != "id"},
+            "config": dataclasses.asdict(cfg),
             "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         }
     )
@@ -195,6 +196,7 @@ def build(
             "teacher_sha256": teachers[j].sha256,
             "reference_sha256": refs[j].sha256,
             "anisotropic": False,
+            "run": timing["id"],
             "candidates": cands,
         }
         timing["analytic_render_score_s"] = round(time.perf_counter() - t1, 1)

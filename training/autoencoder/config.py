@@ -33,7 +33,7 @@ class AEConfig:
     """directional light inclination for the image loss (paper: 45 degrees, non-frontal)"""
     extra_light_phis_deg: tuple[float, ...] = ()
     """additional light azimuths (same inclination) rendered in the loss; empty = paper"""
-    epochs: int = 300
+    epochs: int = 120
     """passes over the augmented training set"""
     batch_size: int = 60
     """materials per optimisation step"""

@@ -110,7 +110,11 @@ def grazing(res: Path, data_dir, table_cfg=None) -> Path:
 
     mats = _rgl(data_dir)
     maps = {name: binned_errors(w, ref) for name, ref, w in mats}
-    mirror = mirror_like(table_cfg)
+    from training.lod.table import TableConfig
+
+    tc = table_cfg or TableConfig()
+    mirror = mirror_like(tc)
+    recipe = f"{tc.samples} pairs, {tc.max_epochs} epochs, lr {tc.lr:g} one-cycle"
     fig, axes = plt.subplots(1, len(maps) + 1, figsize=(3.3 * (len(maps) + 1), 3.3))
     vmax = max(float(np.nanmax(m)) for m in maps.values())
     for ax, (name, m) in zip(axes, maps.items()):
@@ -151,7 +155,7 @@ def grazing(res: Path, data_dir, table_cfg=None) -> Path:
         "grazing",
         "a",
         "nbrdf bench --stability",
-        grazing_summary(maps, mirror),
+        grazing_summary(maps, mirror, recipe),
         "benchmarks/results/stability_grazing.png",
     )
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def grazing_summary(maps: dict[str, np.ndarray], mirror: list[dict]) -> str:
+def grazing_summary(maps: dict[str, np.ndarray], mirror: list[dict], recipe: str = "") -> str:
     lines = [
         "Released 675-weight NBRDFs against the measured RGL data (Mitsuba 3 `.bsdf`), paper "
         "Eq. 1 error per pair on 200k uniform hemisphere pairs, binned by theta_i and theta_o "
@@ -25,8 +25,9 @@ def grazing_summary(maps: dict[str, np.ndarray], mirror: list[dict]) -> str:
     lines += [
         "",
         "Mirror-like materials: analytic GGX (kd 0.02, ks 0.9) at shrinking roughness, fitted by "
-        "a 675-weight NBRDF with the LOD table's reduced recipe; the peak ratio is fit / truth "
-        "at the mirror direction for theta_i = 0, 30, 60, 75 degrees.",
+        f"a 675-weight NBRDF with the LOD table's reduced recipe ({recipe}); the peak ratio is "
+        "fit / truth at the mirror direction for theta_i = 0, 30, 60, 75 degrees. A ratio far "
+        "below 1 means the fit misses the mirror peak: sharp lobes need a longer fit than this.",
         "",
         "| GGX alpha | held-out Eq. 1 | error, theta_i >= 80 | error, all | peak fit/true |",
         "|---|---|---|---|---|",

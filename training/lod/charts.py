@@ -122,9 +122,12 @@ def speed_accuracy(table: dict, costs: dict, path: Path, pixels: int = AGG_PIXEL
             ax.grid(True, which="both", alpha=0.2)
     axes[0][0].legend(fontsize=7)
     n = {k: len([m for m in table["materials"].values() if m["reference"] == k]) for k in agg}
+    who = ", ".join(
+        f"{v} {'vs teacher' if k == 'teacher' else 'vs RGL data'}" for k, v in n.items()
+    )
     fig.suptitle(
-        f"Speed against accuracy: median over materials (bars: quartiles), {n}; "
-        f"triangles: analytic fits",
+        f"Speed against accuracy: median over materials ({who}; bars: quartiles); "
+        "triangles: analytic fits",
         fontsize=9,
     )
     fig.tight_layout()

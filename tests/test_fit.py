@@ -15,6 +15,7 @@ from training.fit.dataset import build_training_set
 from training.fit.sampling import sample_directions
 
 SMALL = dict(
+    sampling="rusinkiewicz",
     samples=20_000,
     holdout=5_000,
     max_epochs=12,

@@ -1,8 +1,9 @@
 """``nbrdf bench-fit accuracy``: our fits of the RGL measurements against the released fits of
 the same materials and the parametric baselines, under the protocol of ``training.evaluate``.
 
-Per material: reference = the RGL ``.bsdf`` (Mitsuba 3); methods = ``ours`` (default recipe,
-Rusinkiewicz sampling), ``ours-hemisphere`` (same recipe, hemisphere sampling), ``released``
+Per material: reference = the RGL ``.bsdf`` (Mitsuba 3); methods = ``ours`` (the default
+recipe: hemisphere sampling), ``ours-rusinkiewicz`` (same recipe, Rusinkiewicz sampling),
+``released``
 (data/nbrdf/rgl/<name>.h5) and each baseline of ``training.baselines``. Results merge into
 the JSON (so materials can be run in separate jobs) and a PNG chart is redrawn from it.
 """
@@ -19,7 +20,7 @@ from training.fit.config import FitConfig
 
 METHODS_DEFAULT = (
     "ours",
-    "ours-hemisphere",
+    "ours-rusinkiewicz",
     "released",
     "ggx",
     "blinn-phong",
@@ -43,9 +44,10 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
     for method in methods:
         t0 = time.perf_counter()
         info: dict = {}
-        if method in ("ours", "ours-hemisphere"):
+        if method in ("ours", "ours-rusinkiewicz", "ours-hemisphere"):
             c = FitConfig(**{**cfg.to_dict(), "hidden": tuple(cfg.hidden)})
-            c.sampling = "hemisphere" if method == "ours-hemisphere" else "rusinkiewicz"
+            if method != "ours":  # "ours" is the default recipe as it is
+                c.sampling = method.removeprefix("ours-")
             tr, he = sets_for(ref.brdf, c, ref.spec)
             res = fit_sets([tr], [he], c, desc=f"{ref.name} {method}")
             model = res.model().to_weights()
@@ -121,18 +123,18 @@ def summarize(materials: dict) -> dict:
         goals["ssim_deficit_released"] = float(d_rel)
         goals["deficit_ratio"] = float(d_ours / d_rel)
         goals["halves_released_deficit"] = bool(d_ours <= 0.5 * d_rel)
-    hemi = [
-        r["methods"] for r in materials.values() if {"ours", "ours-hemisphere"} <= set(r["methods"])
+    pair = [
+        r["methods"]
+        for r in materials.values()
+        if {"ours", "ours-rusinkiewicz"} <= set(r["methods"])
     ]
-    if hemi:
-        goals["rusinkiewicz_beats_hemisphere_ssim"] = float(
-            np.mean(
-                [
-                    r["ours"]["summary"]["ssim"] > r["ours-hemisphere"]["summary"]["ssim"]
-                    for r in hemi
-                ]
-            )
-        )
+    for key in ("ssim", "ssim_env", "log_l1") if pair else ():
+        sign = -1 if key == "log_l1" else 1  # fraction of materials where Rusinkiewicz wins
+        wins = [
+            sign * r["ours-rusinkiewicz"]["summary"][key] > sign * r["ours"]["summary"][key]
+            for r in pair
+        ]
+        goals[f"rusinkiewicz_beats_hemisphere_{key}"] = float(np.mean(wins))
     return {"table": table, "goals": goals}
 
 

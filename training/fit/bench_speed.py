@@ -1,7 +1,8 @@
 """``nbrdf bench-fit speed``: the paper's recipe (Adam, batch 512, lr 5e-4, constant, Keras
 init) against the recommended optimiser recipe, run by the same code on the same training and
-held-out sets, both on the paper's loss (Eq. 1 alone: this compares optimisers, not losses),
-plus the recommended default (with the haze term) for its wall time.
+held-out sets (Rusinkiewicz sampling), both on the paper's loss (Eq. 1 alone: this compares
+optimisers, not losses), plus the recommended default (hemisphere sampling, haze term) for its
+wall time.
 
 Speed-up = (paper recipe's seconds for the epochs it ran) / (seconds the recommended recipe
 needs to reach the paper recipe's final held-out loss). When ``--paper-epochs`` is below 100
@@ -32,50 +33,50 @@ def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -
     for spec in sources:
         src = open_source(spec)
         t0 = time.perf_counter()
-        train, held = sets_for(src.brdf, FitConfig(seed=seed), src.spec)
+        base = dict(seed=seed, sampling="rusinkiewicz", haze_eps=None, progress=False)
+        train, held = sets_for(src.brdf, FitConfig(**base), src.spec)
         data_s = time.perf_counter() - t0
         paper = fit_sets(
             [train],
             [held],
-            paper_config(max_epochs=paper_epochs, seed=seed),
+            paper_config(max_epochs=paper_epochs, seed=seed, progress=False),
             desc=f"{src.name} paper",
         )
-        paper_s = paper.seconds * 100 / paper.epochs
-        ours = fit_sets([train], [held], FitConfig(seed=seed), desc=f"{src.name} ours")
-        target = paper.heldout_loss[0]
-        hit = next((h["seconds"] for h in ours.history if h["heldout"][0] <= target), None)
+        fast = fit_sets([train], [held], FitConfig(**base), desc=f"{src.name} ours-eq1")
+        d_cfg = FitConfig(seed=seed, progress=False)  # the default, on its own training set
+        d_train, d_held = sets_for(src.brdf, d_cfg, src.spec)
+        default = fit_sets([d_train], [d_held], d_cfg, desc=f"{src.name} ours-default")
+        target = paper.heldout_eq1[0]
+        hit = next((h["seconds"] for h in fast.history if h["heldout_eq1"][0] <= target), None)
         row = {
             "data_seconds": round(data_s, 2),
-            "paper_seconds": round(paper_s, 2),
+            "paper_seconds": round(paper.seconds, 2),
             "paper_epochs_run": paper.epochs,
-            "paper_extrapolated": paper.epochs < 100,
-            "paper_heldout": target,
-            "paper_curve": [(h["seconds"], h["heldout"][0]) for h in paper.history],
-            "ours_seconds": round(ours.seconds, 2),
-            "ours_epochs": ours.epochs,
-            "ours_stopped": ours.stopped,
-            "ours_heldout": ours.heldout_loss[0],
-            "ours_curve": [(h["seconds"], h["heldout"][0]) for h in ours.history],
+            "paper_seconds_100_extrapolated": round(paper.seconds * 100 / paper.epochs, 2),
+            "paper_heldout_eq1": target,
+            "paper_curve": [(h["seconds"], h["heldout_eq1"][0]) for h in paper.history],
+            "ours_seconds": round(fast.seconds, 2),
+            "ours_epochs": fast.epochs,
+            "ours_stopped": fast.stopped,
+            "ours_heldout_eq1": fast.heldout_eq1[0],
+            "ours_curve": [(h["seconds"], h["heldout_eq1"][0]) for h in fast.history],
             "ours_seconds_to_paper_loss": hit,
-            "speedup_full": round(paper_s / ours.seconds, 2),
-            "speedup_to_paper_loss": round(paper_s / hit, 2) if hit else None,
+            "speedup_to_paper_loss": round(paper.seconds / hit, 2) if hit else None,
+            "default_seconds": round(default.seconds, 2),
+            "default_heldout_eq1": default.heldout_eq1[0],
         }
+        print(json.dumps({k: v for k, v in row.items() if "curve" not in k}), flush=True)
         doc["materials"][src.name] = row
-        print(
-            f"{src.name:28s} paper {paper_s:7.1f}s loss {target:.5f} | ours {ours.seconds:6.1f}s "
-            f"loss {ours.heldout_loss[0]:.5f}, reaches paper loss at {hit} s",
-            flush=True,
-        )
         rows = list(doc["materials"].values())
+        hits = [r["speedup_to_paper_loss"] for r in rows]
         doc["summary"] = {
             "median_paper_seconds": float(np.median([r["paper_seconds"] for r in rows])),
+            "paper_epochs_run": sorted({r["paper_epochs_run"] for r in rows}),
             "median_ours_seconds": float(np.median([r["ours_seconds"] for r in rows])),
-            "median_speedup_full": float(np.median([r["speedup_full"] for r in rows])),
-            "ours_reaches_paper_loss_on": sum(
-                r["ours_seconds_to_paper_loss"] is not None for r in rows
-            ),
+            "median_default_seconds": float(np.median([r["default_seconds"] for r in rows])),
+            "median_speedup_to_paper_loss": float(np.median([h or 0.0 for h in hits])),
+            "ours_reaches_paper_loss_on": sum(h is not None for h in hits),
             "n": len(rows),
-            "any_paper_extrapolated": any(r["paper_extrapolated"] for r in rows),
             "threads": 2,
         }
         out.parent.mkdir(parents=True, exist_ok=True)

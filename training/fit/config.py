@@ -12,9 +12,11 @@ INITS = ("torch", "glorot")
 
 @dataclass
 class FitConfig:
-    sampling: str = "rusinkiewicz"
-    """'rusinkiewicz' (uniform Rusinkiewicz angles, the paper's adaptive sampling) or
-    'hemisphere' (wi, wo uniform in solid angle)"""
+    sampling: str = "hemisphere"
+    """'hemisphere' (wi, wo uniform in solid angle; the recommended default with the haze
+    term: best mean image SSIM/MAE in benchmarks/results/fit_accuracy.json), 'rusinkiewicz'
+    (uniform Rusinkiewicz angles, the paper's adaptive sampling: lower Eq. 1 loss and better
+    environment-lit SSIM) or 'mixed' (half of each)"""
     haze_eps: float | None = 1e-3
     """None: the loss is the paper's Eq. 1 alone. A value eps adds the "haze term"
     haze_weight * mean |log(eps + f_true cos) - log(eps + f_pred cos)|, which weighs relative
@@ -92,9 +94,17 @@ class FitConfig:
 
 
 PAPER_RECIPE = dict(
-    batch_size=512, lr=5e-4, schedule="constant", max_epochs=100, patience=None, init="glorot"
+    sampling="rusinkiewicz",
+    haze_eps=None,
+    batch_size=512,
+    lr=5e-4,
+    schedule="constant",
+    max_epochs=100,
+    patience=None,
+    init="glorot",
 )
-"""Sztrajman et al. 2021: Adam, lr 5e-4, batch 512, 100 epochs, Keras init, no early stop."""
+"""Sztrajman et al. 2021: Rusinkiewicz sampling, Eq. 1, Adam, lr 5e-4, batch 512, 100 epochs,
+Keras init, no early stop."""
 
 
 def paper_config(**overrides) -> FitConfig:

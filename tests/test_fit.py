@@ -145,3 +145,17 @@ def test_anisotropic_fit_recovers_aniso_ggx_where_isotropic_cannot():
         iso = fit_brdf(brdf, FitConfig(**cfg)).model().to_weights()
     base = evaluate(iso, brdf, proto)["summary"]
     assert base["ssim"] < got["ssim"] - 0.05 and base["log_l1"] > 2 * got["log_l1"], base
+
+
+def test_fit_batch_equals_separate_fits():
+    from training.fit.run import sets_for
+    from training.fit.train import fit_sets
+
+    cfg = FitConfig(**{**SMALL, "samples": 6_000, "holdout": 1_000, "max_epochs": 3})
+    brdfs = [GGX(alpha=0.1, kd=0.2, ks=0.5), Lambert(albedo=0.4)]
+    sets = [sets_for(b, cfg) for b in brdfs]
+    one = [fit_sets([t], [h], cfg) for t, h in sets]
+    batch = fit_sets([t for t, _ in sets], [h for _, h in sets], cfg)
+    for j, r in enumerate(one):
+        torch.testing.assert_close(batch.flat[j], r.flat[0], rtol=1e-4, atol=1e-5)
+        assert abs(batch.heldout_eq1[j] - r.heldout_eq1[0]) < 1e-5

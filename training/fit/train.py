@@ -49,10 +49,11 @@ def objective(
 
 
 def init_flat(k: int, hidden: Sequence[int], init: str, seed: int) -> Tensor:
-    """(K, P) initial weights, deterministic for ``seed``."""
+    """(K, P) initial weights, deterministic for ``seed``: the same row for every material, so
+    a material fitted in a batch starts (and ends) exactly as it would fitted alone."""
     gen = torch.Generator().manual_seed(int(seed))
     rows = []
-    for _ in range(k):
+    for _ in range(1):
         net = NBRDF(hidden)
         layers = []
         for layer in net.layers:
@@ -67,7 +68,7 @@ def init_flat(k: int, hidden: Sequence[int], init: str, seed: int) -> Tensor:
                 b = (torch.rand(fan_out, generator=gen) * 2 - 1) * a
             layers.append((w[None], b[None]))
         rows.append(flatten(layers))
-    return torch.cat(rows, 0)
+    return torch.cat(rows, 0).expand(k, -1).clone()
 
 
 @dataclass

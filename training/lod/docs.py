@@ -21,7 +21,8 @@ def section(table: dict, costs_doc, gl_doc, res: Path) -> str:
     costs = candidate_costs(costs_doc, gl_doc)
     order = cost_order(costs)
     cfg = table.get("config", {})
-    runs = table.get("runs", [])
+    live = {m.get("run") for m in table["materials"].values()}
+    runs = [r for r in table.get("runs", []) if r.get("id") in live or None in live]
     n_mat = len(table["materials"])
     n_rgl = sum(m["reference"] == "rgl-measured" for m in table["materials"].values())
     lines = [

@@ -45,6 +45,18 @@ a bundle's ``latent_stats.json`` stores its own (``ood_mahalanobis``: the larger
 DECODED_SOURCE = "decoded from its latent code by the default bundle's autoencoder"
 
 
+def check_latents(latents: np.ndarray, latent_dim: int) -> np.ndarray:
+    """(K, D) or (D,) latents -> (K, D) float32; ValueError for a wrong shape, NaN or Inf."""
+    z = np.asarray(latents, dtype=np.float32)
+    if z.ndim == 1:
+        z = z[None]
+    if z.ndim != 2 or z.shape[1] != latent_dim:
+        raise ValueError(f"latents must have shape (K, {latent_dim}), got {z.shape}")
+    if not np.all(np.isfinite(z)):
+        raise ValueError("latents contain NaN or Inf")
+    return z
+
+
 class BundleError(ValueError):
     """A bundle folder that is missing files or whose files do not match the manifest."""
 
@@ -105,14 +117,7 @@ class Bundle:
             ) from None
 
     def _latents(self, latents: np.ndarray) -> np.ndarray:
-        z = np.asarray(latents, dtype=np.float32)
-        if z.ndim == 1:
-            z = z[None]
-        if z.ndim != 2 or z.shape[1] != self.latent_dim:
-            raise ValueError(f"latents must have shape (K, {self.latent_dim}), got {z.shape}")
-        if not np.all(np.isfinite(z)):
-            raise ValueError("latents contain NaN or Inf")
-        return z
+        return check_latents(latents, self.latent_dim)
 
     def decode(self, latents: np.ndarray) -> np.ndarray:
         """(K, 32) -> (K, 675) float32 flat NBRDF weights (documented order)."""

@@ -119,13 +119,9 @@ class Predictor:
         return len(self.latent_mean)
 
     def predict_targets(self, latents: np.ndarray) -> np.ndarray:
-        z = np.asarray(latents, dtype=np.float32)
-        if z.ndim == 1:
-            z = z[None]
-        if z.ndim != 2 or z.shape[1] != self.latent_dim:
-            raise ValueError(f"latents must have shape (K, {self.latent_dim}), got {z.shape}")
-        if not np.all(np.isfinite(z)):
-            raise ValueError("latents contain NaN or Inf")
+        from training.bundle import check_latents
+
+        z = check_latents(latents, self.latent_dim)
         with torch.no_grad():
             x = torch.from_numpy((z - self.latent_mean) / self.latent_std)
             raw = self.model(x)

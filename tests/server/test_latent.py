@@ -19,7 +19,11 @@ def test_decode_equals_the_bundle_decoder(client, need_bundle):
     r = client.post("/api/decode", json={"latent": z.tolist()})
     assert r.status_code == 200
     body = r.json()
-    np.testing.assert_array_equal(flat(body["nbrdf"]), need_bundle.decode(z[None])[0])
+    # equal up to float32 rounding: torch's thread count (set by other tests) changes the order
+    # of the decoder's sums
+    np.testing.assert_allclose(
+        flat(body["nbrdf"]), need_bundle.decode(z[None])[0], rtol=1e-6, atol=1e-7
+    )
     assert body["nbrdf"]["format"] == "nbrdf" and body["nbrdf"]["hidden"] == [21, 21]
     assert body["flags"]["out_of_distribution"] is False
     assert {"mahalanobis", "non_physical", "clamped"} <= body["flags"].keys()

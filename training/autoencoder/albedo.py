@@ -9,6 +9,7 @@ Monte Carlo tolerance).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -31,6 +32,26 @@ def cosine_directions(n: int = 4096, seed: int = 7) -> torch.Tensor:
     return torch.stack([r * torch.cos(phi), r * torch.sin(phi), torch.sqrt(1 - u)], -1).float()
 
 
+@functools.lru_cache(maxsize=8)
+def _albedo_inputs(
+    thetas_deg: tuple[float, ...], n_samples: int
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Network inputs (T * n, 6) and upper-hemisphere mask (T * n,) of the fixed direction
+    pairs: computed once, since wi (per theta) and the wo set never change."""
+    from training.conventions import directions_to_network_input
+
+    wo = cosine_directions(n_samples)
+    wi = torch.cat(
+        [
+            torch.tensor([math.sin(math.radians(t)), 0.0, math.cos(math.radians(t))]).expand_as(wo)
+            for t in thetas_deg
+        ]
+    )
+    wo = wo.repeat(len(thetas_deg), 1)
+    valid = ((wi[:, 2] > 0) & (wo[:, 2] > 0)).float()
+    return directions_to_network_input(wi, wo).float(), valid
+
+
 @torch.no_grad()
 def directional_albedo(
     flat: np.ndarray | torch.Tensor,
@@ -39,17 +60,13 @@ def directional_albedo(
     hidden: tuple[int, ...] = (21, 21),
 ) -> np.ndarray:
     """(K, P) flat weights -> (K, T, 3) directional albedo (linear RGB) at each theta_i."""
-    from training.render import nbrdf_fr
+    from training.model import batched_forward
 
     flat_t = torch.as_tensor(np.asarray(flat, dtype=np.float32))
-    wo = cosine_directions(n_samples)
-    fr = nbrdf_fr(flat_t, hidden)
-    out = []
-    for th in thetas_deg:
-        t = math.radians(th)
-        wi = torch.tensor([math.sin(t), 0.0, math.cos(t)]).expand_as(wo)
-        out.append(math.pi * fr(wi, wo).mean(-2))  # (K, 3)
-    return torch.stack(out, 1).numpy()
+    x, valid = _albedo_inputs(tuple(float(t) for t in thetas_deg), n_samples)
+    f = batched_forward(flat_t, x, hidden) * valid[:, None]  # (K, T * n, 3)
+    k, t = flat_t.shape[0], len(thetas_deg)
+    return (math.pi * f.reshape(k, t, -1, 3).mean(-2)).numpy()  # (K, T, 3)
 
 
 def physical_check(flat: np.ndarray, hidden: tuple[int, ...] = (21, 21)) -> list[dict]:

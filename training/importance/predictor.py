@@ -156,7 +156,12 @@ def train(latents: np.ndarray, targets: np.ndarray, cfg: PredictorConfig) -> dic
         loss.backward()
         opt.step()
         sched.step()
-    return {
+    return _checkpoint(model, cfg, lm, ls, tm, ts, loss)
+
+
+def _checkpoint(model, cfg, lm, ls, tm, ts, loss, loss_kind: str | None = None) -> dict:
+    """The saved state of a trained predictor: weights, config and the standardisations."""
+    out = {
         "config": cfg.to_dict(),
         "state_dict": model.state_dict(),
         "latent_mean": torch.from_numpy(lm.astype(np.float32)),
@@ -165,6 +170,9 @@ def train(latents: np.ndarray, targets: np.ndarray, cfg: PredictorConfig) -> dic
         "target_std": torch.from_numpy(ts.astype(np.float64)),
         "final_train_loss": float(loss.detach()),
     }
+    if loss_kind:
+        out["loss"] = loss_kind
+    return out
 
 
 def load_predictor(path: Path | None = None) -> Predictor:
@@ -255,13 +263,4 @@ def train_variance(
         loss.backward()
         opt.step()
         sched.step()
-    return {
-        "config": cfg.to_dict(),
-        "state_dict": model.state_dict(),
-        "latent_mean": torch.from_numpy(lm.astype(np.float32)),
-        "latent_std": torch.from_numpy(ls.astype(np.float32)),
-        "target_mean": torch.from_numpy(tm.astype(np.float64)),
-        "target_std": torch.from_numpy(ts.astype(np.float64)),
-        "final_train_loss": float(loss.detach()),
-        "loss": "variance",
-    }
+    return _checkpoint(model, cfg, lm, ls, tm, ts, loss, loss_kind="variance")

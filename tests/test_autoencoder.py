@@ -238,3 +238,41 @@ def test_loss_renderer_matches_the_evaluation_protocol_renderer():
     ref = render_views(w, cfg)["dir_45"]
     got = SphereRenderer(24).render_numpy(w.flat()[None])[0]
     np.testing.assert_allclose(got, ref, rtol=2e-4, atol=1e-6 * ref.max())
+
+
+def test_probe_encoder_sees_the_function_not_the_unit_order():
+    """With encoder_input='probes' the encoder's input is the same for a network and a
+    function-preserving shuffle/rescale of its hidden units (the weights differ), and it
+    is log(PROBE_EPS + f_r) at the stored probes."""
+    from training.autoencoder.model import PROBE_EPS
+    from training.autoencoder.train import build_model
+
+    model = build_model(AEConfig(encoder_input="probes", n_probes=64))
+    w = random_weights(7)
+    (w1, b1), (w2, b2), (w3, b3) = w.layers
+    p, q = np.random.default_rng(8).permutation(21), np.random.default_rng(9).permutation(21)
+    s = np.random.default_rng(10).uniform(0.5, 2.0, 21).astype(np.float32)
+    shuffled = NetworkWeights(
+        [(w1[p] * s[:, None], b1[p] * s), (w2[q][:, p] / s[None, :], b2[q]), (w3[:, q], b3)]
+    )
+    flats = torch.from_numpy(np.stack([w.flat(), shuffled.flat()]).astype(np.float32))
+    assert not torch.allclose(flats[0], flats[1])
+    feats = model.probe_features(flats)
+    assert feats.shape == (2, 3 * 64)
+    torch.testing.assert_close(feats[0], feats[1], rtol=1e-4, atol=1e-5)
+    direct = np.log(PROBE_EPS + w.evaluate(model.probe_x.numpy()))
+    np.testing.assert_allclose(feats[0].numpy(), direct.reshape(-1), rtol=1e-4, atol=1e-5)
+    z = model.encode(flats)
+    torch.testing.assert_close(z[0], z[1], rtol=1e-4, atol=1e-5)
+
+
+def test_probe_encoder_trains_and_round_trips(tiny_data, tmp_path):
+    cfg = tiny_config(encoder_input="probes", n_probes=32, epochs=10)
+    rep = Trainer(cfg, tiny_data, tmp_path, progress=False).run()
+    assert rep["history"][-1]["train_loss"] < rep["history"][0]["train_loss"]
+    model, cfg2 = load_model(tmp_path / "autoencoder.pt")
+    assert cfg2.encoder_input == "probes" and model.probe_x.shape == (32, 6)
+    flat = torch.from_numpy(tiny_data.stack(["blue-acrylic"]))
+    assert torch.isfinite(model(flat)).all()
+    with pytest.raises(ValueError, match="encoder_input"):
+        AEConfig(encoder_input="pixels").validate()

@@ -16,6 +16,11 @@ class AEConfig:
     decoder_hidden: tuple[int, ...] = (90, 90)
     """hidden widths of the decoder latent -> ... -> 675 (90, 90: 72,585 parameters, about
     107 NBRDFs; the paper's decoder is about 105 NBRDFs)"""
+    encoder_input: str = "weights"
+    """'weights': the encoder reads the standardised weights (the paper); 'probes': it reads
+    the network's log f_r at ``n_probes`` fixed direction pairs (``training.autoencoder.model``)"""
+    n_probes: int = 512
+    """direction pairs of the 'probes' encoder input"""
     nbrdf_hidden: tuple[int, ...] = (21, 21)
     """hidden widths of the encoded NBRDFs (675 weights for (21, 21))"""
     canonical: bool = True
@@ -78,9 +83,13 @@ class AEConfig:
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
+        if self.encoder_input not in ("weights", "probes"):
+            raise ValueError(
+                f"encoder_input must be 'weights' or 'probes', got {self.encoder_input!r}"
+            )
         if self.loss not in ("image", "weights"):
             raise ValueError(f"loss must be 'image' or 'weights', got {self.loss!r}")
-        for name in ("latent_dim", "epochs", "batch_size", "render_size", "threads"):
+        for name in ("latent_dim", "epochs", "batch_size", "render_size", "threads", "n_probes"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if not self.lr > 0:

@@ -28,7 +28,13 @@ def build_model(cfg: AEConfig) -> NBRDFAutoencoder:
     from training.model import n_weights
 
     model = NBRDFAutoencoder(
-        n_weights(cfg.nbrdf_hidden), cfg.latent_dim, cfg.encoder_hidden, cfg.decoder_hidden
+        n_weights(cfg.nbrdf_hidden),
+        cfg.latent_dim,
+        cfg.encoder_hidden,
+        cfg.decoder_hidden,
+        cfg.encoder_input,
+        cfg.n_probes,
+        cfg.nbrdf_hidden,
     )
     model.canonical = bool(cfg.canonical)
     model.canonical_scale = bool(cfg.canonical_scale)

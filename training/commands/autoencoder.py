@@ -33,6 +33,13 @@ def _add_train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--raw-weights", action="store_true", help="no canonical form (paper)")
     p.add_argument("--loss", choices=("image", "weights"), default=None)
     p.add_argument(
+        "--encoder-input",
+        choices=("weights", "probes"),
+        default=None,
+        help="what the encoder reads: the weights, or f_r at fixed probe directions",
+    )
+    p.add_argument("--n-probes", type=int, default=None)
+    p.add_argument(
         "--no-extra-data", action="store_true", help="train on the 80 MERL materials only"
     )
     p.add_argument("--seed", type=int, default=None)
@@ -107,6 +114,8 @@ def _config(args):
         "mixup",
         "threads",
         "grad_clip",
+        "encoder_input",
+        "n_probes",
     ):
         val = getattr(args, key, None)
         if val is not None:

@@ -194,7 +194,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="RGL .bsdf files (speed, accuracy) or MERL names (merl, batch)",
     )
-    bench.add_argument("--methods", default=None, help="accuracy: comma-separated methods")
+    bench.add_argument(
+        "--methods",
+        default=None,
+        help="accuracy: comma-separated methods (ours, ours-rusinkiewicz, released, ggx, "
+        "blinn-phong, cook-torrance, abc, sgd, dupuy; default all)",
+    )
     bench.add_argument(
         "--paper-epochs",
         type=_positive_int,

@@ -4,7 +4,8 @@ the same materials and the parametric baselines, under the protocol of ``trainin
 Per material: reference = the RGL ``.bsdf`` (Mitsuba 3); methods = ``ours`` (the default
 recipe: hemisphere sampling), ``ours-rusinkiewicz`` (same recipe, Rusinkiewicz sampling),
 ``released``
-(data/nbrdf/rgl/<name>.h5) and each baseline of ``training.baselines``. Results merge into
+(data/nbrdf/rgl/<name>.h5), each baseline of ``training.baselines`` and ``dupuy`` (the
+data-driven microfacet fit of Dupuy et al. 2015, ``training.baselines.dupuy``). Results merge into
 the JSON (so materials can be run in separate jobs) and a PNG chart is redrawn from it.
 """
 
@@ -27,6 +28,7 @@ METHODS_DEFAULT = (
     "cook-torrance",
     "abc",
     "sgd",
+    "dupuy",
 )
 
 
@@ -77,6 +79,24 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
                     "memory_bytes",
                 )
             }
+        elif method == "dupuy":
+            from training.baselines.dupuy import fit_dupuy
+
+            if train is None:
+                train, held = sets_for(ref.brdf, cfg, ref.spec)
+            model, rep = fit_dupuy(ref.brdf, train, n=20_000)
+            keep = ("loss", "start_losses", "start_spread", "failed_starts", "memory_bytes")
+            info = {k: rep[k] for k in keep}
+            info["fit"] = {
+                k: rep[k]
+                for k in (
+                    "diffuse_luminance_removed",
+                    "eigenvalue_f0_luminance",
+                    "power_iterations",
+                    "n_params",
+                )
+            }
+            info["params"] = rep["params"]
         else:
             raise ValueError(f"unknown method {method!r}")
         scores = evaluate(model, ref.brdf, proto, ref_views)
@@ -170,6 +190,13 @@ def chart(materials: dict, path: Path) -> None:
 def run(bsdfs: list[Path], data_dir: Path, out: Path, methods, cfg: FitConfig, proto) -> dict:
     import torch
 
+    from training.baselines import BASELINES
+
+    unknown = set(methods) - {*METHODS_DEFAULT, "ours-hemisphere", *BASELINES}
+    if unknown:
+        raise ValueError(
+            f"unknown method(s) {', '.join(sorted(unknown))}; known: {', '.join(METHODS_DEFAULT)}"
+        )
     torch.set_num_threads(cfg.threads)
     doc = json.loads(out.read_text()) if out.is_file() else {"materials": {}}
     for b in bsdfs:

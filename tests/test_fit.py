@@ -159,3 +159,46 @@ def test_fit_batch_equals_separate_fits():
     for j, r in enumerate(one):
         torch.testing.assert_close(batch.flat[j], r.flat[0], rtol=1e-4, atol=1e-5)
         assert abs(batch.heldout_eq1[j] - r.heldout_eq1[0]) < 1e-5
+
+
+def test_straight_through_keeps_values_and_passes_gradients():
+    from training.fit.train import train_activation
+    from training.model import expm1_relu
+
+    raw = torch.tensor([-2.0, -0.1, 0.0, 0.5], requires_grad=True)
+    f = train_activation(raw, straight_through=True)
+    torch.testing.assert_close(f, expm1_relu(raw.detach()))
+    f.sum().backward()
+    torch.testing.assert_close(raw.grad, torch.exp(raw.detach()))
+    raw.grad = None
+    train_activation(raw, straight_through=False).sum().backward()
+    assert raw.grad[:2].abs().max() == 0  # the clamp stops gradients below zero
+
+
+def test_straight_through_revives_a_dead_output_channel():
+    """Output channels negative on every training pair never learn with the plain clamp and do
+    with ``straight_through`` (here channel 2 is pushed below zero; the seed-0 init of an 8x8
+    network also starts with channel 0 dead)."""
+    from training.fit.run import sets_for
+    from training.fit.train import fit_sets, init_flat
+    from training.model import batched_raw, flatten, unflatten
+
+    hidden = (8, 8)
+    brdf = Lambert(albedo=(0.7, 0.4, 0.2))
+    cfg = FitConfig(**{**SMALL, "hidden": hidden, "max_epochs": 6})
+    train, held = sets_for(brdf, cfg)
+    layers = [
+        (w.clone(), b.clone()) for w, b in unflatten(init_flat(1, hidden, "torch", 0), hidden)
+    ]
+    layers[-1][1][0, 2] -= batched_raw(layers, train.x[None])[0, :, 2].max() + 0.2
+    init = flatten(layers)
+    dead = (batched_raw(unflatten(init, hidden), train.x[None])[0] <= 0).all(0)
+    assert dead[2] and dead.sum() >= 1
+    wi, wo = sample_directions(2_000, "hemisphere", seed=3)
+    out = {}
+    for st in (False, True):
+        c = FitConfig(**{**cfg.to_dict(), "straight_through": st})
+        f = fit_sets([train], [held], c, init=init.clone()).model().to_weights().fr(wi, wo)
+        out[st] = np.median(f / brdf.fr(wi, wo), axis=0)
+    assert np.all(out[False][dead.numpy()] == 0), out
+    assert np.all(np.abs(out[True] - 1) < 0.05), out

@@ -95,6 +95,12 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         "512, lr 5e-4, constant, 100 epochs, no early stopping, Keras init); "
         "options given explicitly win",
     )
+    p.add_argument(
+        "--straight-through",
+        action="store_true",
+        help="let gradients through the output clamp (revives dead output channels; "
+        "recommended for small networks)",
+    )
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--device", default=d.device, help="torch device (cpu, cuda)")
     p.add_argument("--threads", type=_positive_int, default=d.threads)
@@ -127,6 +133,7 @@ def config_from_args(args):
         haze_eps=_haze(args.haze_eps),
         haze_weight=args.haze_weight,
         anisotropic=args.anisotropic,
+        straight_through=args.straight_through,
         seed=args.seed,
         device=args.device,
         threads=args.threads,
@@ -210,7 +217,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--size", type=_positive_int, default=128, help="render size")
     bench.add_argument("--out", type=Path, default=None, help="JSON path (PNG beside it)")
     bench.add_argument(
-        "--threads", type=_positive_int, default=2, help="torch threads (accuracy, merl)"
+        "--threads", type=_positive_int, default=2, help="torch threads (accuracy, merl, sizes)"
+    )
+    bench.add_argument(
+        "--layers",
+        type=int,
+        nargs="+",
+        choices=[1, 2],
+        default=[1, 2],
+        help="sizes: hidden layer counts to run (results merge into the JSON)",
+    )
+    bench.add_argument(
+        "--widths",
+        type=_positive_int,
+        nargs="+",
+        default=None,
+        help="sizes: hidden widths (default 4 8 12 16 21 32)",
     )
     bench.add_argument("--data-dir", type=Path, default=None)
     bench.set_defaults(func=cmd_bench)
@@ -298,6 +320,14 @@ def cmd_bench(args) -> int:
     else:
         from training.fit import bench_sizes
 
-        bench_sizes.run([Path(p) for p in rgl], data_dir, out, proto)
+        bench_sizes.run(
+            [Path(p) for p in rgl],
+            data_dir,
+            out,
+            proto,
+            layers=tuple(args.layers),
+            widths=tuple(args.widths or bench_sizes.WIDTHS),
+            threads=args.threads,
+        )
     print(f"wrote {out}")
     return 0

@@ -1,8 +1,9 @@
 """``nbrdf bench-fit sizes``: network size sweep (paper Fig. 17). Hidden widths 4..32 with one
 and two hidden layers, fitted with the recommended recipe to RGL measurements, scored by mean
 SSIM; plotted against memory (float32 bytes) and against evaluation cost (measured seconds per
-million f_r evaluations in torch on 2 threads, and multiply-adds), with the parametric
-baselines of ``fit_accuracy.json`` on the same axes when that file exists."""
+million f_r evaluations in torch, and multiply-adds), with the parametric baselines of
+``fit_accuracy.json`` on the same axes when that file exists. The recipe is the recommended one
+plus ``straight_through`` (without it most small networks start with a dead output channel)."""
 
 from __future__ import annotations
 
@@ -31,8 +32,20 @@ def eval_cost(fr, n: int = 1_000_000, repeats: int = 3) -> float:
     return best * 1e6 / n
 
 
-def run(bsdfs: list[Path], data_dir: Path, out: Path, proto) -> dict:
+def run(
+    bsdfs: list[Path],
+    data_dir: Path,
+    out: Path,
+    proto,
+    layers: tuple[int, ...] = (1, 2),
+    widths: tuple[int, ...] = WIDTHS,
+    threads: int = 2,
+) -> dict:
+    """Fit every size of ``layers`` x ``widths`` to all ``bsdfs`` at once (one batched
+    ``fit_sets`` per size, the same training and held-out sets for every size), score, merge
+    into ``out`` (so a sweep can be split into runs) and redraw the chart."""
     import torch
+    from tqdm.auto import tqdm
 
     from training.evaluate import evaluate, render_views
     from training.fit.config import FitConfig
@@ -42,40 +55,41 @@ def run(bsdfs: list[Path], data_dir: Path, out: Path, proto) -> dict:
     from training.model import n_weights
     from training.render import nbrdf_fr
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(threads)
     doc = json.loads(out.read_text()) if out.is_file() else {"sizes": {}}
     refs = [open_source(str(b)) for b in bsdfs]
+    base = FitConfig(progress=False, straight_through=True, threads=threads)
+    doc["recipe"] = {k: v for k, v in base.to_dict().items() if k not in ("hidden", "extra")}
+    sets = [sets_for(r.brdf, base, r.spec) for r in tqdm(refs, desc="training sets")]
     views = [render_views(r.brdf, proto) for r in refs]
-    for layers in (1, 2):
-        for w in WIDTHS:
-            hidden = (w,) * layers
-            key = "x".join(map(str, hidden))
-            cfg = FitConfig(hidden=hidden, progress=False)
-            ssim, mae = [], []
-            last = None
-            for ref, v in zip(refs, views):
-                tr, he = sets_for(ref.brdf, cfg, ref.spec)
-                res = fit_sets([tr], [he], cfg, desc=f"{ref.name} {key}")
-                last = res
-                s = evaluate(res.model().to_weights(), ref.brdf, proto, v)["summary"]
-                ssim.append(s["ssim"])
-                mae.append(s["mae"])
-            fr = nbrdf_fr(last.flat, hidden)
-            widths = (6, *hidden, 3)
-            doc["sizes"][key] = {
-                "hidden": list(hidden),
-                "n_weights": n_weights(hidden),
-                "memory_bytes": 4 * n_weights(hidden),
-                "mult_adds": int(sum(a * b for a, b in zip(widths[:-1], widths[1:]))),
-                "seconds_per_million": eval_cost(fr),
-                "ssim": float(np.mean(ssim)),
-                "mae": float(np.mean(mae)),
-                "per_material_ssim": ssim,
-            }
-            print(key, doc["sizes"][key]["memory_bytes"], f"{np.mean(ssim):.4f}", flush=True)
-            doc["materials"] = [r.name for r in refs]
-            out.parent.mkdir(parents=True, exist_ok=True)
-            out.write_text(json.dumps(doc, indent=1))
+    sizes = [(w,) * n for n in layers for w in widths]
+    for hidden in tqdm(sizes, desc="sizes", unit="size"):
+        key = "x".join(map(str, hidden))
+        cfg = FitConfig(**{**base.to_dict(), "hidden": hidden, "progress": True})
+        res = fit_sets([s[0] for s in sets], [s[1] for s in sets], cfg, desc=f"fit {key}")
+        ssim, mae = [], []
+        for j, (ref, v) in enumerate(zip(refs, views)):
+            s = evaluate(res.model(j).to_weights(), ref.brdf, proto, v)["summary"]
+            ssim.append(s["ssim"])
+            mae.append(s["mae"])
+        widths_all = (6, *hidden, 3)
+        doc["sizes"][key] = {
+            "hidden": list(hidden),
+            "n_weights": n_weights(hidden),
+            "memory_bytes": 4 * n_weights(hidden),
+            "mult_adds": int(sum(a * b for a, b in zip(widths_all[:-1], widths_all[1:]))),
+            "seconds_per_million": eval_cost(nbrdf_fr(res.flat[:1], hidden)),
+            "ssim": float(np.mean(ssim)),
+            "mae": float(np.mean(mae)),
+            "per_material_ssim": ssim,
+            "heldout_eq1": res.heldout_eq1,
+            "epochs": res.epochs,
+            "fit_seconds": round(res.seconds, 1),
+        }
+        tqdm.write(f"{key} {4 * n_weights(hidden)} B  mean SSIM {np.mean(ssim):.4f}")
+        doc["materials"] = [r.name for r in refs]
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(doc, indent=1))
     _analytic_points(doc, out.parent / "fit_accuracy.json", [r.name for r in refs])
     out.write_text(json.dumps(doc, indent=1))
     chart(doc, out.with_suffix(".png"))

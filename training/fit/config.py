@@ -53,6 +53,12 @@ class FitConfig:
     init: str = "torch"
     """weight init: 'torch' (Kaiming-uniform, nn.Linear default) or 'glorot' (Keras default,
     zero biases)"""
+    straight_through: bool = False
+    """train through the output clamp: the forward value stays max(exp(x) - 1, 0), but the
+    gradient is that of exp(x) - 1 everywhere, so an output channel whose pre-activation is
+    negative on every pair (dead at init or during training: zero gradient, stuck at f = 0)
+    still learns. Small networks need it: with seed 0 and the 'torch' init, the (w, w)
+    networks of widths 4 to 16 start with an output channel dead on > 99 % of pairs"""
     seed: int = 0
     """seeds the samples, the held-out set, the init and the batch order"""
     device: str = "cpu"

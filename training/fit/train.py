@@ -48,6 +48,15 @@ def objective(
     return eq1 + ramp * cfg.haze_weight * term, eq1
 
 
+def train_activation(raw: Tensor, straight_through: bool) -> Tensor:
+    """Output activation of the training step: ``expm1_relu``, or with ``straight_through``
+    the same values with the gradient of expm1 (the clamp passes gradients)."""
+    if not straight_through:
+        return expm1_relu(raw)
+    e = torch.expm1(raw)
+    return e + (torch.relu(e) - e).detach()
+
+
 def init_flat(k: int, hidden: Sequence[int], init: str, seed: int) -> Tensor:
     """(K, P) initial weights, deterministic for ``seed``: the same row for every material, so
     a material fitted in a batch starts (and ends) exactly as it would fitted alone."""
@@ -186,7 +195,12 @@ def fit_sets(
             idx = perm[s : s + bs]
             raw = batched_raw(unflatten(flat, hidden), x[:, idx])
             per, _ = objective(
-                expm1_relu(raw), c[:, idx], t[:, idx], None if th is None else th[:, idx], cfg, ramp
+                train_activation(raw, cfg.straight_through),
+                c[:, idx],
+                t[:, idx],
+                None if th is None else th[:, idx],
+                cfg,
+                ramp,
             )  # (K,)
             opt.zero_grad(set_to_none=True)
             per.sum().backward()

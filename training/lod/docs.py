@@ -38,8 +38,11 @@ def section(table: dict, costs_doc, gl_doc, res: Path) -> str:
         f"{', '.join(map(str, cfg.get('pixels', [])))} px, directional lights at "
         f"{', '.join(f'{t:g}' for t in cfg.get('light_thetas_deg', []))} deg and the "
         f"procedural environment ({cfg.get('env_samples')} samples/pixel). Distillation: "
-        f"{cfg.get('samples')} pairs, {cfg.get('max_epochs')} epochs, batch "
-        f"{cfg.get('batch_size')}, lr {cfg.get('lr')} one-cycle; analytic fits on "
+        f"{cfg.get('samples')} pairs ({cfg.get('sampling', 'hemisphere')} sampling), "
+        f"{cfg.get('max_epochs')} epochs, batch {cfg.get('batch_size')}, lr {cfg.get('lr')} "
+        "one-cycle"
+        + (", straight-through gradient at the output clamp" if cfg.get("straight_through") else "")
+        + f"; analytic fits on "
         f"{cfg.get('analytic_samples')} pairs, {cfg.get('analytic_steps')} Adam steps per start.",
         "",
         "Reproduce: `nbrdf lod-table` (the table: `benchmarks/results/lod_table.json`, "

@@ -41,11 +41,18 @@ class TableConfig:
     """cosine-weighted samples per pixel of the 'environment' lighting (same for every model)"""
     widths: tuple[int, ...] = DISTILLED_WIDTHS
     """hidden widths w of the distilled (w, w) networks"""
-    samples: int = 100_000
-    """distillation pairs per material (Rusinkiewicz sampling of the teacher)"""
+    samples: int = 400_000
+    """distillation pairs per material"""
+    sampling: str = "rusinkiewicz"
+    """sampling of the teacher: Rusinkiewicz angles catch the specular peaks of the glossy
+    teachers (16x16 on cc_ibiza_sunset_rgb: 1 - SSIM env 0.040 against 0.084 with
+    'hemisphere', at 100 000 pairs x 12 epochs)"""
+    straight_through: bool = True
+    """gradients through the output clamp (``FitConfig.straight_through``): without it an
+    output channel that starts or becomes negative everywhere stays at f = 0"""
     holdout: int = 20_000
     """held-out pairs for early stopping of the distillation"""
-    max_epochs: int = 12
+    max_epochs: int = 20
     """distillation epochs (one-cycle schedule)"""
     batch_size: int = 1024
     """pairs per Adam step"""
@@ -66,6 +73,8 @@ class TableConfig:
 
         return FitConfig(
             hidden=hidden,
+            sampling=self.sampling,
+            straight_through=self.straight_through,
             samples=self.samples,
             holdout=self.holdout,
             max_epochs=self.max_epochs,

@@ -276,3 +276,22 @@ def test_probe_encoder_trains_and_round_trips(tiny_data, tmp_path):
     assert torch.isfinite(model(flat)).all()
     with pytest.raises(ValueError, match="encoder_input"):
         AEConfig(encoder_input="pixels").validate()
+
+
+def test_relative_image_loss_weighs_dark_and_bright_materials_alike():
+    from training.autoencoder.metrics import RELATIVE_FLOOR
+
+    loss = LitPixelLoss(size=16)
+    target = torch.full((2, 16 * 16, 3), 0.5)  # every pixel lit
+    target[1] = 0.05  # a dark material
+    pred = target * 1.1  # the same 10 % error on both
+    plain = loss.loss(pred, target)
+    rel = loss.loss(pred, target, relative=True)
+    per = ((pred - target) ** 2).flatten(1).sum(1) / loss.norm
+    energy = (target**2).flatten(1).sum(1) / loss.norm
+    assert plain == pytest.approx(per.mean().item())
+    assert rel == pytest.approx((per / (energy + RELATIVE_FLOOR)).mean().item())
+    # plain MSE: the bright material's error dominates; relative: much closer to even
+    assert per[0] / per[1] == pytest.approx(100.0, rel=1e-4)
+    rel_per = per / (energy + RELATIVE_FLOOR)
+    assert rel_per[0] / rel_per[1] < 6.0

@@ -32,6 +32,9 @@ class AEConfig:
     loss: str = "image"
     """'image': MSE of gamma-tonemapped sphere renders (the paper); 'weights': MSE of the
     standardised weights (the baseline the paper reports as failing)"""
+    relative_loss: bool = False
+    """divide each material's image MSE by its target's mean squared value (+ 0.01), so dark
+    materials count as much as bright ones; False = the paper's plain MSE"""
     render_size: int = 64
     """sphere image side in pixels for the image loss"""
     light_theta_deg: float = 45.0

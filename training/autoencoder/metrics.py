@@ -91,6 +91,10 @@ def summarise(metrics: dict[str, np.ndarray], names: list[str]) -> dict:
     return out
 
 
+RELATIVE_FLOOR = 1e-2
+"""floor of the per-material normaliser of the relative image loss (mean squared display value)"""
+
+
 class LitPixelLoss:
     """The image loss restricted to the lit pixels: equal to the MSE of
     ``tonemap_gamma(render_directional(...))`` over whole images (unlit and background pixels
@@ -125,9 +129,14 @@ class LitPixelLoss:
     def images(self, flat: Tensor) -> Tensor:
         return tonemap_gamma(shared_input_forward(flat, self.x, self.hidden) * self.cos)
 
-    def loss(self, pred: Tensor, target: Tensor) -> Tensor:
-        """Mean over materials of the whole-image MSE."""
-        return ((pred - target) ** 2).sum() / (pred.shape[0] * self.norm)
+    def loss(self, pred: Tensor, target: Tensor, relative: bool = False) -> Tensor:
+        """Mean over materials of the whole-image MSE. ``relative``: each material's MSE is
+        divided by its target's mean squared (tonemapped) value plus ``RELATIVE_FLOOR``, so
+        dark materials weigh as much as bright ones (SSIM is averaged per material)."""
+        per = ((pred - target) ** 2).flatten(1).sum(1) / self.norm
+        if relative:
+            per = per / ((target**2).flatten(1).sum(1) / self.norm + RELATIVE_FLOOR)
+        return per.mean()
 
 
 def shared_input_forward(flat: Tensor, x: Tensor, hidden: tuple[int, ...] = (21, 21)) -> Tensor:

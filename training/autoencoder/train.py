@@ -166,7 +166,7 @@ class Trainer:
             blend_target = torch.where(ok[:, None, None], blend_target, target[:m])
             x, target = torch.cat([blend, x[m:]]), torch.cat([blend_target, target[m:]])
         pred = self.model.decode(self.model.encode(x, noise))
-        return self.loss_fn.loss(self.loss_fn.images(pred), target)
+        return self.loss_fn.loss(self.loss_fn.images(pred), target, self.cfg.relative_loss)
 
     @torch.no_grad()
     def image_loss(self, x: torch.Tensor, target: torch.Tensor) -> float:

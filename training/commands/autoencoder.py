@@ -17,6 +17,16 @@ def _command_line() -> str:
     return "nbrdf " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
+def _widths(text: str) -> tuple[int, ...]:
+    try:
+        widths = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"widths must be integers like 90,90: {text!r}") from None
+    if not widths or min(widths) < 1:
+        raise argparse.ArgumentTypeError(f"widths must be positive, got {text!r}")
+    return widths
+
+
 def _add_train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=DEFAULT_RUN, help="run folder (checkpoint, report)")
     p.add_argument("--data-dir", type=Path, default=None)
@@ -39,6 +49,13 @@ def _add_train_args(p: argparse.ArgumentParser) -> None:
         help="what the encoder reads: the weights, or f_r at fixed probe directions",
     )
     p.add_argument("--n-probes", type=int, default=None)
+    p.add_argument("--encoder-hidden", type=_widths, default=None, help="e.g. 256,128")
+    p.add_argument(
+        "--relative-loss",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="normalise each material's image MSE by its brightness",
+    )
     p.add_argument(
         "--no-extra-data", action="store_true", help="train on the 80 MERL materials only"
     )
@@ -116,6 +133,8 @@ def _config(args):
         "grad_clip",
         "encoder_input",
         "n_probes",
+        "relative_loss",
+        "encoder_hidden",
     ):
         val = getattr(args, key, None)
         if val is not None:

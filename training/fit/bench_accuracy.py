@@ -96,6 +96,7 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
                     "n_params",
                 )
             }
+            info["fit"]["train_sampling"] = cfg.sampling
             info["params"] = rep["params"]
         else:
             raise ValueError(f"unknown method {method!r}")

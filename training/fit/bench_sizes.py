@@ -153,6 +153,11 @@ def chart(doc: dict, path: Path) -> None:
             )
             for r in rows:
                 ax.annotate("x".join(map(str, r["hidden"])), (r[xkey], 1 - r["ssim"]), fontsize=6)
+        full = doc["sizes"].get("21x21")
+        if full and "released_21x21_ssim" in doc:
+            loss = 1 - doc["released_21x21_ssim"]
+            ax.plot(full[xkey], loss, "r*", label="released 21x21 fit")
+            ax.annotate("released", (full[xkey], loss), fontsize=7)
         for m, r in doc.get("analytic", {}).items():
             ax.plot(r[xkey], 1 - r["ssim"], "k^")
             ax.annotate(m, (r[xkey], 1 - r["ssim"]), fontsize=7)

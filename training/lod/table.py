@@ -45,7 +45,7 @@ class TableConfig:
     """distillation pairs per material"""
     sampling: str = "rusinkiewicz"
     """sampling of the teacher: Rusinkiewicz angles catch the specular peaks of the glossy
-    teachers (16x16 on cc_ibiza_sunset_rgb: 1 - SSIM env 0.040 against 0.084 with
+    teachers (16x16 on cc_ibiza_sunset_rgb at 64 px: 1 - SSIM env 0.040 against 0.084 with
     'hemisphere', at 100 000 pairs x 12 epochs)"""
     straight_through: bool = True
     """gradients through the output clamp (``FitConfig.straight_through``): without it an

@@ -67,6 +67,32 @@ def speed() -> None:
     print()
 
 
+def sizes() -> None:
+    """Size sweep (``nbrdf bench-fit sizes``): one row per network, then the analytic models."""
+    doc = _load("fit_sizes.json")
+    if not doc:
+        return
+    print("| network | bytes | mult-adds | s / 1e6 evals | mean SSIM | 1 - SSIM | worst material |")
+    print("|---|---|---|---|---|---|---|")
+    rows = sorted(doc["sizes"].values(), key=lambda r: (len(r["hidden"]), r["memory_bytes"]))
+    for r in rows:
+        worst = min(range(len(r["per_material_ssim"])), key=lambda j: r["per_material_ssim"][j])
+        print(
+            f"| {'x'.join(map(str, r['hidden']))} | {r['memory_bytes']} | {r['mult_adds']} | "
+            f"{r['seconds_per_million']:.3f} | {r['ssim']:.4f} | {1 - r['ssim']:.4f} | "
+            f"{doc['materials'][worst]} {r['per_material_ssim'][worst]:.3f} |"
+        )
+    if "released_21x21_ssim" in doc:
+        s = doc["released_21x21_ssim"]
+        print(f"| released 21x21 | 2700 | 630 | - | {s:.4f} | {1 - s:.4f} | |")
+    for m, r in doc.get("analytic", {}).items():
+        print(
+            f"| {m} | {r['memory_bytes']} | - | {r['seconds_per_million']:.3f} | "
+            f"{r['ssim']:.4f} | {1 - r['ssim']:.4f} | |"
+        )
+    print()
+
+
 def simple(name: str) -> None:
     doc = _load(name)
     if doc:
@@ -80,5 +106,6 @@ def simple(name: str) -> None:
 if __name__ == "__main__":
     accuracy()
     speed()
-    for n in ("fit_merl.json", "fit_batch.json", "fit_sizes.json"):
+    for n in ("fit_merl.json", "fit_batch.json"):
         simple(n)
+    sizes()

@@ -16,9 +16,11 @@ class AEConfig:
     decoder_hidden: tuple[int, ...] = (90, 90)
     """hidden widths of the decoder latent -> ... -> 675 (90, 90: 72,585 parameters, about
     107 NBRDFs; the paper's decoder is about 105 NBRDFs)"""
-    encoder_input: str = "weights"
-    """'weights': the encoder reads the standardised weights (the paper); 'probes': it reads
-    the network's log f_r at ``n_probes`` fixed direction pairs (``training.autoencoder.model``)"""
+    encoder_input: str = "probes"
+    """'probes' (default): the encoder reads the network's log f_r at ``n_probes`` fixed
+    direction pairs (``training.autoencoder.model``), which does not depend on how the
+    released networks' hidden units happen to be arranged; 'weights': the standardised weights
+    themselves (the paper; measured: test SSIM 0.85 against 0.98, docs/benchmarks.md)"""
     n_probes: int = 512
     """direction pairs of the 'probes' encoder input"""
     nbrdf_hidden: tuple[int, ...] = (21, 21)
@@ -32,16 +34,17 @@ class AEConfig:
     loss: str = "image"
     """'image': MSE of gamma-tonemapped sphere renders (the paper); 'weights': MSE of the
     standardised weights (the baseline the paper reports as failing)"""
-    relative_loss: bool = False
+    relative_loss: bool = True
     """divide each material's image MSE by its target's mean squared value (+ 0.01), so dark
-    materials count as much as bright ones; False = the paper's plain MSE"""
+    materials count as much as bright ones (SSIM is averaged per material); False = the
+    paper's plain MSE"""
     render_size: int = 64
     """sphere image side in pixels for the image loss"""
     light_theta_deg: float = 45.0
     """directional light inclination for the image loss (paper: 45 degrees, non-frontal)"""
     extra_light_phis_deg: tuple[float, ...] = ()
     """additional light azimuths (same inclination) rendered in the loss; empty = paper"""
-    epochs: int = 120
+    epochs: int = 400
     """passes over the augmented training set"""
     batch_size: int = 60
     """materials per optimisation step"""

@@ -54,6 +54,8 @@ def load_model(path: Path) -> tuple[NBRDFAutoencoder, AEConfig]:
         blob = torch.load(path, map_location="cpu", weights_only=True)
         conf = dict(blob["config"])
         conf.setdefault("canonical", False)  # checkpoints from before the canonical form
+        conf.setdefault("encoder_input", "weights")  # ... and from before the probe encoder
+        conf.setdefault("relative_loss", False)
         cfg = AEConfig.from_dict(conf)
         model = build_model(cfg)
         state = dict(blob["state_dict"])

@@ -35,6 +35,29 @@ def table(doc: dict) -> str:
     return "\n".join(rows)
 
 
+def stability_line(doc: dict) -> str:
+    """The per-scene bullet of "### Stability": median ratio and the materials that lose."""
+    import numpy as np
+
+    i64 = doc["methods"]["cosine"]["spp"].index(64)
+
+    def per(m: str) -> np.ndarray:
+        return np.array([row[i64] for row in doc["methods"][m]["rmse"]["per_material"]])
+
+    cos, pred, fit = per("cosine"), per("phong-predicted"), per("phong-fitted")
+    names = doc["materials"]
+    worst = names[int(np.argmax(cos))]
+    lose_p = [n for n, a, c in zip(names, pred, cos) if a > c]
+    lose_f = [n for n, a, c in zip(names, fit, cos) if a > c]
+    return (
+        f"- {doc['scene']}: median over materials of predicted-Phong / cosine RMSE at 64 spp = "
+        f"{np.median(pred / cos):.2f} (the mean is dominated by the materials where cosine is "
+        f"worst, e.g. {worst}). Predicted Phong loses to cosine on {len(lose_p)}: "
+        f"{', '.join(lose_p) or 'none'}; fitted Phong loses on {len(lose_f)}: "
+        f"{', '.join(lose_f) or 'none'}."
+    )
+
+
 def main() -> None:
     text = DOCS.read_text()
     for path in sorted((REPO / "benchmarks" / "results").glob("is_convergence_*.json")):
@@ -45,6 +68,8 @@ def main() -> None:
             re.S,
         )
         text, n = pattern.subn(lambda m, d=doc: m.group(1) + table(d), text)
+        line = re.compile(rf"^- {re.escape(doc['scene'])}: median over materials of .*$", re.M)
+        text = line.sub(lambda m, d=doc: stability_line(d), text)
         print(f"{path.name}: {'updated' if n else 'section not found'}")
     DOCS.write_text(text)
 

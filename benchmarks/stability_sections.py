@@ -44,12 +44,14 @@ def autoencoder() -> None:
 
 
 def sampling() -> None:
-    parts = []
+    parts, commands = [], []
     for scene in ("sphere-env", "veach"):
         p = RESULTS / f"is_convergence_{scene}.json"
         if not p.exists():
             continue
-        s = json.loads(p.read_text())["summary"]
+        doc = json.loads(p.read_text())
+        commands.append(doc["command"])
+        s = doc["summary"]
         parts.append(
             f"- {scene}: at 64 spp, of the 20 test materials fitted Phong loses to cosine "
             f"sampling on {s['materials_where_phong-fitted_loses_to_cosine']}, predicted Phong on "
@@ -69,8 +71,7 @@ def sampling() -> None:
         RESULTS,
         "sampling",
         "d",
-        "nbrdf is-convergence --scene sphere-env --size 32 --max-spp 1024 --ref-spp 4096 --seed 0; "
-        "nbrdf is-convergence --scene veach --size 16 --max-spp 1024 --ref-spp 4096 --seed 0",
+        "; ".join(commands),
         summary,
         "benchmarks/results/is_convergence_sphere-env.png",
     )

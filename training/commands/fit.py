@@ -97,9 +97,10 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--straight-through",
-        action="store_true",
+        action=argparse.BooleanOptionalAction,
+        default=None,
         help="let gradients through the output clamp (revives dead output channels; "
-        "recommended for small networks)",
+        "default on, off in --recipe paper)",
     )
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--device", default=d.device, help="torch device (cpu, cuda)")
@@ -133,7 +134,6 @@ def config_from_args(args):
         haze_eps=_haze(args.haze_eps),
         haze_weight=args.haze_weight,
         anisotropic=args.anisotropic,
-        straight_through=args.straight_through,
         seed=args.seed,
         device=args.device,
         threads=args.threads,
@@ -141,6 +141,8 @@ def config_from_args(args):
     )
     if args.recipe == "paper":
         kw.update(PAPER_RECIPE)
+    if args.straight_through is not None:
+        kw["straight_through"] = args.straight_through
     for key in ("max_epochs", "batch_size", "lr", "schedule", "patience"):
         if getattr(args, key) is not None:
             kw[key] = getattr(args, key)

@@ -53,8 +53,10 @@ class FitConfig:
     init: str = "torch"
     """weight init: 'torch' (Kaiming-uniform, nn.Linear default) or 'glorot' (Keras default,
     zero biases)"""
-    straight_through: bool = False
-    """train through the output clamp: the forward value stays max(exp(x) - 1, 0), but the
+    straight_through: bool = True
+    """train through the output clamp (default since the size sweep: the 5 RGL materials'
+    21x21 fits score mean SSIM 0.982 with it against 0.976 without, docs/benchmarks.md): the
+    forward value stays max(exp(x) - 1, 0), but the
     gradient is that of exp(x) - 1 everywhere, so an output channel whose pre-activation is
     negative on every pair (dead at init or during training: zero gradient, stuck at f = 0)
     still learns. Small networks need it: with seed 0 and the 'torch' init, the (w, w)
@@ -108,6 +110,7 @@ PAPER_RECIPE = dict(
     max_epochs=100,
     patience=None,
     init="glorot",
+    straight_through=False,
 )
 """Sztrajman et al. 2021: Rusinkiewicz sampling, Eq. 1, Adam, lr 5e-4, batch 512, 100 epochs,
 Keras init, no early stop."""

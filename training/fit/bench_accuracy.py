@@ -2,7 +2,7 @@
 the same materials and the parametric baselines, under the protocol of ``training.evaluate``.
 
 Per material: reference = the RGL ``.bsdf`` (Mitsuba 3); methods = ``ours`` (the default
-recipe: hemisphere sampling), ``ours-rusinkiewicz`` (same recipe, Rusinkiewicz sampling),
+recipe: Rusinkiewicz sampling), ``ours-hemisphere`` (same recipe, hemisphere sampling),
 ``released``
 (data/nbrdf/rgl/<name>.h5), each baseline of ``training.baselines`` and ``dupuy`` (the
 data-driven microfacet fit of Dupuy et al. 2015, ``training.baselines.dupuy``). Results merge into
@@ -21,7 +21,7 @@ from training.fit.config import FitConfig
 
 METHODS_DEFAULT = (
     "ours",
-    "ours-rusinkiewicz",
+    "ours-hemisphere",
     "released",
     "ggx",
     "blinn-phong",
@@ -145,14 +145,12 @@ def summarize(materials: dict) -> dict:
         goals["deficit_ratio"] = float(d_ours / d_rel)
         goals["halves_released_deficit"] = bool(d_ours <= 0.5 * d_rel)
     pair = [
-        r["methods"]
-        for r in materials.values()
-        if {"ours", "ours-rusinkiewicz"} <= set(r["methods"])
+        r["methods"] for r in materials.values() if {"ours", "ours-hemisphere"} <= set(r["methods"])
     ]
     for key in ("ssim", "ssim_env", "log_l1") if pair else ():
         sign = -1 if key == "log_l1" else 1  # fraction of materials where Rusinkiewicz wins
         wins = [
-            sign * r["ours-rusinkiewicz"]["summary"][key] > sign * r["ours"]["summary"][key]
+            sign * r["ours"]["summary"][key] > sign * r["ours-hemisphere"]["summary"][key]
             for r in pair
         ]
         goals[f"rusinkiewicz_beats_hemisphere_{key}"] = float(np.mean(wins))
@@ -193,7 +191,7 @@ def run(bsdfs: list[Path], data_dir: Path, out: Path, methods, cfg: FitConfig, p
 
     from training.baselines import BASELINES
 
-    unknown = set(methods) - {*METHODS_DEFAULT, "ours-hemisphere", *BASELINES}
+    unknown = set(methods) - {*METHODS_DEFAULT, "ours-rusinkiewicz", *BASELINES}
     if unknown:
         raise ValueError(
             f"unknown method(s) {', '.join(sorted(unknown))}; known: {', '.join(METHODS_DEFAULT)}"

@@ -12,11 +12,12 @@ INITS = ("torch", "glorot")
 
 @dataclass
 class FitConfig:
-    sampling: str = "hemisphere"
-    """'hemisphere' (wi, wo uniform in solid angle; the recommended default with the haze
-    term: best mean image SSIM/MAE in benchmarks/results/fit_accuracy.json), 'rusinkiewicz'
-    (uniform Rusinkiewicz angles, the paper's adaptive sampling: lower Eq. 1 loss and better
-    environment-lit SSIM) or 'mixed' (half of each)"""
+    sampling: str = "rusinkiewicz"
+    """'rusinkiewicz' (uniform Rusinkiewicz angles, the paper's adaptive sampling; the default:
+    with the straight-through gradient it has the best mean SSIM, MAE, environment-lit SSIM and
+    Eq. 1 loss in benchmarks/results/fit_accuracy.json), 'hemisphere' (wi, wo uniform in solid
+    angle: slightly better directionally lit SSIM, much worse under the environment) or
+    'mixed' (half of each)"""
     haze_eps: float | None = 1e-3
     """None: the loss is the paper's Eq. 1 alone. A value eps adds the "haze term"
     haze_weight * mean |log(eps + f_true cos) - log(eps + f_pred cos)|, which weighs relative

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import httpx
 import numpy as np
+import pytest
 from conftest import NARROW, WIDE
 from pixels import decode, read_canvas, webgl_render
 
@@ -144,6 +145,29 @@ def test_interpolation_slider_moves_between_endpoints(open_page, server):
     p.page.set_viewport_size(NARROW)
     p.page.wait_for_timeout(200)
     p.screenshot("interpolate-narrow")
+
+
+def test_slider_drag_sends_one_latent_request_at_a_time(open_page, server):
+    """Ten slider moves in one go: one ``/api/interpolate`` in flight, the last move waits for
+    it (the ones between are dropped) and is what the latent view ends on, at full resolution."""
+    if not httpx.get(server + "/api/health").json()["loaded"].get("bundle"):
+        pytest.skip("latent interpolation needs the autoencoder bundle")
+    p = open_page()
+    p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
+    rendered(p.page, "#interp-latent", f"{A}~{B}@0")
+    p.page.wait_for_function("document.querySelectorAll('#interp-strip canvas').length === 7")
+    p.page.evaluate(
+        "() => { performance.clearResourceTimings(); const s = document.querySelector('#interp-t');"
+        " for (let k = 1; k <= 10; k++) {"
+        " s.value = String(k / 10); s.dispatchEvent(new Event('input')); } }"
+    )
+    rendered(p.page, "#interp-latent", f"{A}~{B}@1", baked=True)
+    sent = p.page.evaluate(
+        "performance.getEntriesByType('resource')"
+        ".filter((e) => e.name.endsWith('/api/interpolate')).length"
+    )
+    assert sent == 2
+    assert p.page.evaluate("window.nbrdf.interp.shown.latent") == 1
 
 
 def test_deep_links(open_page):

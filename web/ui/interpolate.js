@@ -37,7 +37,11 @@ export class InterpolateView {
     this.t = 0.5;
     this.s = 0;
     this.latentOk = true;
+    /** numbers the slider moves; the latest move waiting for the server (one request at a time) */
     this.seq = 0;
+    /** @type {{a: string, b: string, t: number, c: string, s: number, key: string, seq: number} | null} */
+    this.latentNext = null;
+    this.latentBusy = false;
     /** the t of the image shown in each panel (for tests and the caption) */
     this.shown = { latent: NaN, weights: NaN };
     $("interp-t").addEventListener("input", () => this.setT(+$("interp-t").value));
@@ -122,22 +126,42 @@ export class InterpolateView {
     const [wa, wb, wc] = [(1 - this.s) * (1 - this.t), (1 - this.s) * this.t, this.s];
     $("interp-bary").textContent = c ? `weights A ${wa.toFixed(2)} · B ${wb.toFixed(2)} · C ${wc.toFixed(2)}` : "";
     this._weights();
+    this.latentView.hold();
     this.opts.onChange();
     this._latent(a, b, this.t, c, this.s);
   }
 
   /**
-   * Decode through the server; the newest request wins.
+   * Decode through the server, one request at a time: a slider move while one is in flight
+   * waits for it (replacing any move already waiting), so a drag does not pile requests up on
+   * the server; each answer is shown unless the endpoints changed meanwhile.
    * @param {string} a @param {string} b @param {number} t @param {string} c @param {number} s
    */
-  async _latent(a, b, t, c, s) {
-    const seq = ++this.seq;
-    const key = this._key();
+  _latent(a, b, t, c, s) {
+    this.latentNext = { a, b, t, c, s, key: this._key(), seq: ++this.seq };
+    if (!this.latentBusy) this._decodeQueued();
+  }
+
+  async _decodeQueued() {
+    this.latentBusy = true;
+    try {
+      for (let job = this.latentNext; job; job = this.latentNext) {
+        this.latentNext = null;
+        await this._decode(job);
+      }
+    } finally {
+      this.latentBusy = false;
+    }
+  }
+
+  /** @param {{a: string, b: string, t: number, c: string, s: number, key: string, seq: number}} job */
+  async _decode({ a, b, t, c, s, key, seq }) {
+    const same = () => { const n = this.names; return n.a === a && n.b === b && n.c === c; };
     try {
       if (!this.opts.features.bundle) throw new Error(this.opts.features.why);
       let out = await api.interpolate(a, b, t, "latent");
       if (c && out.latents) out = await api.interpolate(out.latents[0], c, s, "latent");
-      if (seq !== this.seq) return;
+      if (!same()) return;
       this.latentView.setMaterial(out.nbrdf[0], key, { preview: true });
       this.latent = out.latents?.[0] ?? null;
       this.shown.latent = t;
@@ -146,6 +170,7 @@ export class InterpolateView {
       note($("interp-latent-note"), warn.length ? `flags: ${warn.join(", ")}` : "", "info");
     } catch (e) {
       if (seq !== this.seq) return;
+      this.latentView.settle();
       this.latentOk = false;
       $("interp-latent").dataset.error = message(e);
       note($("interp-latent-note"), `latent interpolation unavailable: ${message(e)}; the direct weight interpolation is shown on the right`, "error");

@@ -62,6 +62,25 @@ export class SphereView {
     this.schedule();
   }
 
+  /**
+   * A newer material is on its way (the slider moved): drop the work still queued for the one
+   * shown, its bake and a full-resolution redraw, so it does not delay the next image. A pending
+   * preview is kept. `setMaterial` or `settle` re-arm the bake.
+   */
+  hold() {
+    clearTimeout(this.bakeTimer);
+    if (this.pending && !this.previewPending) {
+      cancelAnimationFrame(this.pending);
+      this.pending = 0;
+    }
+  }
+
+  /** Bake and redraw at full resolution after BAKE_DELAY_MS (the material stays as it is). */
+  settle() {
+    clearTimeout(this.bakeTimer);
+    if (this.renderer.material) this.bakeTimer = setTimeout(() => this._bake(), BAKE_DELAY_MS);
+  }
+
   _bake() {
     this._fullSize();
     if (this.renderer.variant !== "auto" || !this.renderer.material) {

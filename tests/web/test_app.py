@@ -45,16 +45,23 @@ def test_map_shows_every_material(open_page, server):
         p.page.fill("#map-search", "gold")
         hits = p.page.locator("#map-results button").all_inner_texts()
         assert hits and all("gold" in h for h in hits)
-        # hovering a dot previews that material
-        x, y = p.page.evaluate(
-            "name => { const m = window.nbrdf.map; const pt = m.points.find(q => q.name === name);"
-            " return m._transform()(pt); }",
-            A,
+        # hovering a dot previews that material: the most isolated dot of this view (t-SNE can
+        # place two materials a pixel apart on a narrow screen, where either is a right answer)
+        name, x, y = p.page.evaluate(
+            "() => { const m = window.nbrdf.map; const tf = m._transform();"
+            " const xy = m.points.map(q => tf(q)); let best = null, bestD = -1;"
+            " m.points.forEach((q, i) => { const [x, y] = xy[i];"
+            "   if (x < 20 || y < 20 || x > m.canvas.clientWidth - 20"
+            "       || y > m.canvas.clientHeight - 20) return;"
+            "   const d = Math.min(...xy.filter((_, j) => j !== i)"
+            "     .map(([u, v]) => Math.hypot(u - x, v - y)));"
+            "   if (d > bestD) { bestD = d; best = [q.name, x, y]; } });"
+            " return best; }"
         )
         p.page.locator("#map-canvas").hover(position={"x": x, "y": y})
         p.page.wait_for_function(
             f"!document.querySelector('#map-tip').hidden"
-            f" && document.querySelector('#map-tip').innerText.includes({A!r})"
+            f" && document.querySelector('#map-tip').innerText.includes({name!r})"
         )
         p.screenshot(f"map-{tag}")
 

@@ -38,8 +38,8 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         "--sampling",
         choices=["rusinkiewicz", "hemisphere", "mixed"],
         default=d.sampling,
-        help="training directions: uniform on both hemispheres (default), uniform "
-        "Rusinkiewicz angles (the paper's adaptive sampling), or 'mixed' (half of each)",
+        help="training directions: uniform Rusinkiewicz angles (the paper's adaptive "
+        "sampling, default), uniform on both hemispheres, or 'mixed' (half of each)",
     )
     p.add_argument(
         "--haze-eps",

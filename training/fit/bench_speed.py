@@ -1,8 +1,8 @@
 """``nbrdf bench-fit speed``: the paper's recipe (Adam, batch 512, lr 5e-4, constant, Keras
 init) against the recommended optimiser recipe, run by the same code on the same training and
 held-out sets (Rusinkiewicz sampling), both on the paper's loss (Eq. 1 alone: this compares
-optimisers, not losses), plus the recommended default (hemisphere sampling, haze term) for its
-wall time.
+optimisers, not losses), plus the recommended default (haze term, straight-through gradient) for
+its wall time.
 
 Speed-up = (paper recipe's seconds for the epochs it ran) / (seconds the recommended recipe
 needs to reach the paper recipe's final held-out loss). When ``--paper-epochs`` is below 100

@@ -17,11 +17,13 @@ READ_CANVAS_JS = """(sel) => {
   return [c.width, btoa(s)];
 }"""
 
-RENDER_JS = """async ([name, size, variant, theta, phi, exposure]) => {
+RENDER_JS = """async ([name, size, variant, theta, phi, exposure, blend]) => {
   const S = await import('/gl/sphere.js'); const api = await import('/api.js');
+  const P = await import('/gl/pack.js');
   const c = document.createElement('canvas'); c.width = c.height = size;
   const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant});
-  r.setMaterial(await api.weights(name));
+  const w = await api.weights(name);
+  r.setMaterial(blend ? P.lerpWeights(w, await api.weights(blend[0]), blend[1]) : w);
   r.drawDirectional({lightTheta: theta, lightPhi: phi, exposure});
   const d = r.readPixels();
   r.gl.getExtension('WEBGL_lose_context')?.loseContext();
@@ -60,8 +62,13 @@ def read_canvas(page, selector: str) -> np.ndarray:
     return decode(b64, size)
 
 
-def webgl_render(page, name: str, size: int, variant: str, theta=45.0, phi=0.0, exposure=1.0):
-    return decode(page.evaluate(RENDER_JS, [name, size, variant, theta, phi, exposure]), size)
+def webgl_render(
+    page, name: str, size: int, variant: str, theta=45.0, phi=0.0, exposure=1.0, blend=None
+):
+    """(size, size, 3) uint8 WebGL render of ``name`` in a fresh canvas; ``blend=(other, t)``
+    renders the direct weight interpolation (1 - t) name + t other instead."""
+    args = [name, size, variant, theta, phi, exposure, list(blend) if blend else None]
+    return decode(page.evaluate(RENDER_JS, args), size)
 
 
 def torch_reference(weights, size: int, theta=45.0, phi=0.0, exposure=1.0) -> np.ndarray:

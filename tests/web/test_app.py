@@ -9,22 +9,9 @@ import httpx
 import numpy as np
 import pytest
 from conftest import NARROW, WIDE
-from pixels import decode, read_canvas, webgl_render
+from pixels import read_canvas, webgl_render
 
 A, B = "blue-acrylic", "gold-metallic-paint"
-LERP_JS = """async ([a, b, t, size]) => {
-  const S = await import('/gl/sphere.js'); const api = await import('/api.js');
-  const P = await import('/gl/pack.js');
-  const c = document.createElement('canvas'); c.width = c.height = size;
-  const r = new S.SphereRenderer(c, await S.fetchMlpSource(), {variant: 'texture'});
-  r.setMaterial(P.lerpWeights(await api.weights(a), await api.weights(b), t));
-  r.drawDirectional({lightTheta: 45, lightPhi: 0, exposure: 1});
-  const d = r.readPixels();
-  r.gl.getExtension('WEBGL_lose_context')?.loseContext();
-  let s = '';
-  for (let k = 0; k < d.length; k += 8192) s += String.fromCharCode(...d.subarray(k, k + 8192));
-  return btoa(s);
-}"""
 
 
 def rendered(page, selector: str, key_prefix: str, baked: bool = False) -> None:
@@ -131,8 +118,8 @@ def test_interpolation_slider_moves_between_endpoints(open_page, server):
     assert dist(near_b, end_b) < dist(near_b, end_a)
     assert dist(mid, end_a) > 1 and dist(mid, end_b) > 1
     # and t = 0.5 shows exactly (1 - t) A + t B, rendered independently
-    want = p.page.evaluate(LERP_JS, [A, B, 0.5, size])
-    assert np.abs(mid - decode(want, size)).max() <= 1
+    want = webgl_render(p.page, A, size, "texture", blend=(B, 0.5))
+    assert np.abs(mid - want).max() <= 1
     # keyboard: End moves t to 1
     p.page.focus("#interp-t")
     p.page.keyboard.press("End")

@@ -39,6 +39,27 @@ def _loss(model: Baseline, raw: dict, wi, wo, cos, target) -> torch.Tensor:
     return (torch.log1p(f * cos) - target).abs().mean()
 
 
+def adam_from_start(
+    model: Baseline, start: dict, wi, wo, cos, target, steps: int
+) -> tuple[dict, float | None]:
+    """Adam (lr 0.05, cosine-decayed to 1e-3) on the Eq. 1 loss from one start; returns the
+    raw parameters and the final loss (None when it is not finite)."""
+    raw = {k: v.float().clone().requires_grad_(True) for k, v in model.raw_init(start).items()}
+    opt = torch.optim.Adam(list(raw.values()), lr=0.05)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, steps, eta_min=1e-3)
+    for _ in range(steps):
+        opt.zero_grad()
+        loss = _loss(model, raw, wi, wo, cos, target)
+        if not torch.isfinite(loss):
+            break
+        loss.backward()
+        opt.step()
+        sched.step()
+    with torch.no_grad():
+        final = float(_loss(model, raw, wi, wo, cos, target))
+    return raw, final if np.isfinite(final) else None
+
+
 def fit_baseline(
     name: str,
     train: TrainingSet,
@@ -59,20 +80,8 @@ def fit_baseline(
     t0 = time.perf_counter()
     runs = []
     for start in model.starts():
-        raw = {k: v.float().clone().requires_grad_(True) for k, v in model.raw_init(start).items()}
-        opt = torch.optim.Adam(list(raw.values()), lr=0.05)
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, steps, eta_min=1e-3)
-        for _ in range(steps):
-            opt.zero_grad()
-            loss = _loss(model, raw, wi, wo, cos, target)
-            if not torch.isfinite(loss):
-                break
-            loss.backward()
-            opt.step()
-            sched.step()
-        with torch.no_grad():
-            final = float(_loss(model, raw, wi, wo, cos, target))
-        runs.append({"start": start, "loss": final if np.isfinite(final) else None, "raw": raw})
+        raw, final = adam_from_start(model, start, wi, wo, cos, target, steps)
+        runs.append({"start": start, "loss": final, "raw": raw})
     ok = [r for r in runs if r["loss"] is not None]
     if not ok:
         raise RuntimeError(f"{name}: every start diverged")

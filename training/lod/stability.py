@@ -165,6 +165,7 @@ def _random_start_fits(model_name: str, train, n_starts: int, seed: int) -> list
     import torch
 
     from training.baselines import BASELINES
+    from training.baselines.fit import adam_from_start
 
     model = BASELINES[model_name]
     key, lo, hi = START_RANGES[model_name]
@@ -176,20 +177,7 @@ def _random_start_fits(model_name: str, train, n_starts: int, seed: int) -> list
     out = []
     for _ in range(n_starts):
         start = {**model.starts()[0], key: float(math.exp(g.uniform(math.log(lo), math.log(hi))))}
-        raw = {k: v.float().clone().requires_grad_(True) for k, v in model.raw_init(start).items()}
-        opt = torch.optim.Adam(list(raw.values()), lr=0.05)
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, START_STEPS, eta_min=1e-3)
-        for _ in range(START_STEPS):
-            opt.zero_grad()
-            loss = (torch.log1p(model.fr(wi, wo, raw) * cos) - target).abs().mean()
-            if not torch.isfinite(loss):
-                break
-            loss.backward()
-            opt.step()
-            sched.step()
-        with torch.no_grad():
-            loss = (torch.log1p(model.fr(wi, wo, raw) * cos) - target).abs().mean()
-        out.append(float(loss) if torch.isfinite(loss) else None)
+        out.append(adam_from_start(model, start, wi, wo, cos, target, START_STEPS)[1])
     return out
 
 

@@ -100,6 +100,9 @@ class Bundle:
     latent_dim: int = 32
     ood_threshold: float = OOD_MAHALANOBIS
     """Mahalanobis distance above which ``flags`` reports out_of_distribution"""
+    refine: dict | None = None
+    """``training.autoencoder.refine.RefineConfig`` of the bundle's latents (latent_stats.json
+    ``refine``); None = plain encoder latents (bundles from before refinement)"""
 
     def __post_init__(self) -> None:
         self._by_name = {m.name: m for m in self.materials}
@@ -127,8 +130,10 @@ class Bundle:
         with torch.no_grad():
             return self.model.decode(torch.from_numpy(z)).numpy().astype(np.float32)
 
-    def encode(self, flat: np.ndarray) -> np.ndarray:
-        """(K, 675) flat weights -> (K, 32) float32 latents."""
+    def encode(self, flat: np.ndarray, refine: bool = True) -> np.ndarray:
+        """(K, 675) flat weights -> (K, 32) float32 latents, made as the bundle's own: the
+        encoder, then (``refine`` and the bundle has a refinement config) the latent
+        refinement of ``training.autoencoder.refine`` (about 0.1 s per material on a CPU)."""
         from training.autoencoder.train import encode_numpy
 
         x = np.asarray(flat, dtype=np.float32)
@@ -139,7 +144,13 @@ class Bundle:
             raise ValueError(f"flat weights must have shape (K, {n}), got {x.shape}")
         if not np.all(np.isfinite(x)):
             raise ValueError("flat weights contain NaN or Inf")
-        return encode_numpy(self.model, x).astype(np.float32)
+        z = encode_numpy(self.model, x).astype(np.float32)
+        if refine and self.refine is not None and self.latent_mean is not None:
+            from training.autoencoder.refine import RefineConfig, refine_latents
+
+            cfg = RefineConfig.from_dict(self.refine)
+            z = refine_latents(self.model, x, z, *self.latent_distribution(), cfg)
+        return z
 
     def decode_weights(
         self, latent: np.ndarray, name: str = "", source: str = ""
@@ -158,11 +169,7 @@ class Bundle:
 
     def mahalanobis(self, latents: np.ndarray) -> np.ndarray:
         """(K, 32) -> (K,) Mahalanobis distance to the training distribution."""
-        z = self._latents(latents).astype(np.float64)
-        mean, cov = self.latent_distribution()
-        prec = np.linalg.pinv(cov + 1e-6 * np.eye(len(cov)) * np.trace(cov) / len(cov))
-        d = z - mean
-        return np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", d, prec, d), 0.0))
+        return mahalanobis_distance(self._latents(latents), *self.latent_distribution())
 
     def flags(self, latents: np.ndarray, clamp: bool = False) -> list[dict]:
         """Per latent: {'out_of_distribution', 'mahalanobis', 'non_physical', 'nan',
@@ -185,6 +192,15 @@ class Bundle:
                 rec["latent"] = clamped[0][k].tolist()
             out.append(rec)
         return out
+
+
+def mahalanobis_distance(latents: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """(K, d) -> (K,) Mahalanobis distance, covariance regularised by 1e-6 of its mean
+    variance (the same as ``training.autoencoder.refine.whitening``)."""
+    cov = np.asarray(cov, np.float64)
+    prec = np.linalg.pinv(cov + 1e-6 * np.eye(len(cov)) * np.trace(cov) / len(cov))
+    d = np.asarray(latents, np.float64) - np.asarray(mean, np.float64)
+    return np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", d, prec, d), 0.0))
 
 
 def clamp_latents(bundle: Bundle, latents: np.ndarray, steps: int = 12) -> tuple[np.ndarray, list]:
@@ -279,7 +295,7 @@ def load_bundle(path: Path | None = None, verify: bool = True) -> Bundle:
     if not isinstance(rows, list):
         raise BundleError(f"{folder / 'materials.json'} must hold a list of materials")
     materials = [_parse_material(r, cfg.latent_dim, folder / "materials.json") for r in rows]
-    mean = cov = None
+    mean = cov = refine = None
     ood = OOD_MAHALANOBIS
     if (folder / "latent_stats.json").is_file():
         stats = _read_json(folder / "latent_stats.json")
@@ -288,6 +304,7 @@ def load_bundle(path: Path | None = None, verify: bool = True) -> Bundle:
         if mean.shape != (cfg.latent_dim,) or cov.shape != (cfg.latent_dim,) * 2:
             raise BundleError(f"{folder / 'latent_stats.json'}: wrong shapes")
         ood = float(stats.get("ood_mahalanobis", OOD_MAHALANOBIS))
+        refine = stats.get("refine")
     is_params = None
     if (folder / "is_labels.json").is_file():
         is_params = _read_json(folder / "is_labels.json")
@@ -302,6 +319,7 @@ def load_bundle(path: Path | None = None, verify: bool = True) -> Bundle:
         is_params=is_params,
         latent_dim=cfg.latent_dim,
         ood_threshold=ood,
+        refine=refine,
     )
     for hook in _HOOKS:
         hook(bundle, folder)

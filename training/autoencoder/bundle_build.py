@@ -19,8 +19,9 @@ import numpy as np
 
 from training.autoencoder.albedo import directional_albedo
 from training.autoencoder.data import SPLIT_FILE, load_data
+from training.autoencoder.refine import latent_prior, refine_config_for, refine_latents
 from training.autoencoder.train import decode_numpy, encode_numpy, load_model
-from training.bundle import sha256_file
+from training.bundle import mahalanobis_distance, sha256_file
 from training.embedding import material_maps, plot_maps
 
 REFERENCE_MATERIALS = ("blue-acrylic", "gold-metallic-paint", "white-fabric")
@@ -82,14 +83,15 @@ def build_bundle(
     names = list(data.flats)
     splits = ["train" if n in train else "test" if n in test else "extra" for n in names]
     flat = data.stack(names)
-    latents = encode_numpy(model, flat)
+    prior = latent_prior(model, data, cfg.extra_data, cfg.permutations)
+    refine_cfg = refine_config_for(cfg, prior)
+    latents = refine_latents(
+        model, flat, encode_numpy(model, flat), prior.mean, prior.cov, refine_cfg
+    )
     decoded = decode_numpy(model, latents)
     albedo = directional_albedo(decoded, (0.0,))[:, 0]
     albedo_orig = directional_albedo(flat, (0.0,))[:, 0]
     maps = material_maps(latents, seed)
-
-    aug = data.augmented(data.train_names(cfg.extra_data), cfg.permutations)
-    z_train = encode_numpy(model, aug).astype(np.float64)
 
     out_dir.mkdir(parents=True, exist_ok=True)
     for stale in out_dir.glob("*.tmp"):
@@ -113,10 +115,14 @@ def build_bundle(
         json.dumps({"materials": rows}, separators=(",", ":")) + "\n"
     )
     stats = {
-        "mean": z_train.mean(0).tolist(),
-        "cov": np.cov(z_train, rowvar=False).tolist(),
-        "n": len(z_train),
-        "what": "training latents with their RGB permutations",
+        "mean": prior.mean.tolist(),
+        "cov": prior.cov.tolist(),
+        "n": prior.n,
+        "what": "encoder latents of the training networks with their RGB permutations",
+        "refine": refine_cfg.to_dict(),
+        "refine_note": "materials.json latents = encoder latents refined by "
+        "training.autoencoder.refine under this config (radius = the largest distance of a "
+        "training material's encoder latent)",
     }
     stats["ood_mahalanobis"] = _ood_threshold(
         stats, latents[[i for i, s in enumerate(splits) if s == "train"]]
@@ -190,10 +196,8 @@ def _ood_threshold(stats: dict, latents: np.ndarray) -> float:
     material); unseen materials (test, RGL, Nielsen) may lie beyond it."""
     from scipy.stats import chi2
 
-    mean, cov = np.asarray(stats["mean"]), np.asarray(stats["cov"])
-    prec = np.linalg.pinv(cov + 1e-6 * np.eye(len(cov)) * np.trace(cov) / len(cov))
-    d = latents.astype(np.float64) - mean
-    maha = np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", d, prec, d), 0))
+    mean = np.asarray(stats["mean"])
+    maha = mahalanobis_distance(latents, mean, np.asarray(stats["cov"]))
     return float(max(np.sqrt(chi2.ppf(0.999, len(mean))), 1.1 * maha.max()))
 
 

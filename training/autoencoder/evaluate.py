@@ -14,18 +14,35 @@ import torch
 
 from training.autoencoder.data import AEData
 from training.autoencoder.metrics import SphereRenderer, image_metrics, summarise
+from training.autoencoder.refine import latent_prior, refine_config_for, refine_latents
 from training.autoencoder.train import decode_numpy, encode_numpy, load_model
 
 
-def ae_renders(model_path: Path, flat: np.ndarray, renderer: SphereRenderer) -> np.ndarray:
+def ae_latents(model_path: Path, flat: np.ndarray, data: AEData | None = None) -> np.ndarray:
+    """(K, latent) latents of ``flat``: the encoder's, or with ``data`` (the training set the
+    prior comes from) refined as the shipped bundle's (``training.autoencoder.refine``)."""
+    model, cfg = load_model(model_path)
+    if data is None:
+        return encode_numpy(model, flat)
+    prior = latent_prior(model, data, cfg.extra_data, cfg.permutations)
+    rc = refine_config_for(cfg, prior)
+    return refine_latents(model, flat, encode_numpy(model, flat), prior.mean, prior.cov, rc)
+
+
+def ae_renders(model_path: Path, latents: np.ndarray, renderer: SphereRenderer) -> np.ndarray:
     model, _ = load_model(model_path)
-    return renderer.render_numpy(decode_numpy(model, encode_numpy(model, flat)))
+    return renderer.render_numpy(decode_numpy(model, latents))
 
 
 def pca_renders(
-    data: AEData, test_names: list[str], renderer: SphereRenderer, n_components: int = 32
+    data: AEData,
+    test_names: list[str],
+    renderer: SphereRenderer,
+    n_components: int = 32,
+    thetas: tuple[float, ...] = (),
 ) -> tuple[np.ndarray, np.ndarray, dict]:
-    """(PCA-reconstructed renders, renders of the un-compressed tables (grid floor), info)."""
+    """(PCA-reconstructed renders, renders of the un-compressed tables (grid floor), info);
+    info["other_views"][theta] holds the PCA renders with the light at each of ``thetas``."""
     from training.pca_baseline import PCABaseline, make_grid, table_fr, tabulate
     from training.render import render_directional
 
@@ -39,6 +56,10 @@ def pca_renders(
     with torch.no_grad():
         r_pca = render_directional(table_fr(recon, grid), renderer.geometry).numpy()
         r_tab = render_directional(table_fr(test, grid), renderer.geometry).numpy()
+        other = {
+            str(th): render_directional(table_fr(recon, grid), renderer.geometry, th).numpy()
+            for th in thetas
+        }
     info = {
         "grid_entries": int(grid.valid.sum()),
         "grid_shape": list(grid.shape),
@@ -46,25 +67,38 @@ def pca_renders(
         "explained_variance_ratio_sum": float(np.sum(pca.explained)),
         "seconds": round(time.perf_counter() - t0, 1),
     }
-    return r_pca, r_tab, info
+    return r_pca, r_tab, info, other
 
 
 def cached_pca_renders(
-    data: AEData, names: list[str], renderer: SphereRenderer, cache: Path | None
-) -> tuple[np.ndarray, np.ndarray, dict]:
-    """``pca_renders``, reusing ``cache`` (.npz) when it holds the same split and materials."""
+    data: AEData,
+    names: list[str],
+    renderer: SphereRenderer,
+    cache: Path | None,
+    thetas: tuple[float, ...] = (),
+) -> tuple[np.ndarray, np.ndarray, dict, dict[str, np.ndarray]]:
+    """``pca_renders``, reusing ``cache`` (.npz) when it holds the same split, materials and
+    views."""
     import json
 
-    key = json.dumps({"train": data.split["train"], "test": names, "size": renderer.size})
+    key = json.dumps(
+        {"train": data.split["train"], "test": names, "size": renderer.size, "views": thetas}
+    )
     if cache is not None and Path(cache).is_file():
         blob = np.load(cache, allow_pickle=False)
         if str(blob["key"]) == key:
-            return blob["pca"], blob["table"], json.loads(str(blob["info"]))
-    r_pca, r_tab, info = pca_renders(data, names, renderer)
+            other = {str(th): blob[f"view_{th}"] for th in thetas}
+            return blob["pca"], blob["table"], json.loads(str(blob["info"])), other
+    r_pca, r_tab, info, other = pca_renders(data, names, renderer, thetas=thetas)
     if cache is not None:
         Path(cache).parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(cache, key=key, pca=r_pca, table=r_tab, info=json.dumps(info))
-    return r_pca, r_tab, info
+        views = {f"view_{th}": other[str(th)] for th in thetas}
+        np.savez_compressed(cache, key=key, pca=r_pca, table=r_tab, info=json.dumps(info), **views)
+    return r_pca, r_tab, info, other
+
+
+OTHER_VIEWS = (20.0, 70.0)
+"""light inclinations (deg) at which the AE and PCA are also scored: not the training view"""
 
 
 def reconstruction_table(
@@ -73,25 +107,55 @@ def reconstruction_table(
     with_pca: bool = True,
     names: list[str] | None = None,
     pca_cache: Path | None = None,
+    refined: tuple[str, ...] = (),
+    other_views: tuple[float, ...] = (),
 ) -> tuple[dict, dict[str, np.ndarray], np.ndarray]:
-    """Metrics of each AE in ``models`` (label -> autoencoder.pt) and of PCA on ``names``
-    (default: the test split). Returns (results, renders by method, reference renders)."""
+    """Metrics of each AE in ``models`` (label -> autoencoder.pt; encoder latents) and of PCA
+    on ``names`` (default: the test split). Labels in ``refined`` are also scored with refined
+    latents, as ``<label>_refined``. ``other_views``: also score every method with the light
+    at these inclinations (results["other_views"]). Returns (results, renders, references)."""
     names = list(names or data.split["test"])
     renderer = SphereRenderer(64)
     flat = data.stack(names)
     ref = renderer.render_numpy(flat)
     results: dict = {"materials": names, "protocol": "see training.autoencoder.metrics"}
     renders: dict[str, np.ndarray] = {}
+    runs: dict[str, tuple[Path, np.ndarray]] = {}
     for label, path in models.items():
-        renders[label] = ae_renders(path, flat, renderer)
+        runs[label] = (path, ae_latents(path, flat))
+        if label in refined:
+            t0 = time.perf_counter()
+            runs[f"{label}_refined"] = (path, ae_latents(path, flat, data))
+            results[f"{label}_refined_seconds"] = round(time.perf_counter() - t0, 2)
+    for label, (path, z) in runs.items():
+        renders[label] = ae_renders(path, z, renderer)
         results[label] = summarise(image_metrics(renders[label], ref), names)
+    pca_other: dict[str, np.ndarray] = {}
     if with_pca:
-        r_pca, r_tab, info = cached_pca_renders(data, names, renderer, pca_cache)
+        r_pca, r_tab, info, pca_other = cached_pca_renders(
+            data, names, renderer, pca_cache, other_views
+        )
         renders["pca"] = r_pca
         results["pca"] = summarise(image_metrics(r_pca, ref), names)
         results["pca"]["info"] = info
         results["pca_grid_floor"] = summarise(image_metrics(r_tab, ref), names)
+    if other_views:
+        results["other_views"] = {}
+        for th in other_views:
+            view = SphereRenderer(64, th)
+            ref_v = view.render_numpy(flat)
+            row = {
+                label: _brief(image_metrics(ae_renders(path, z, view), ref_v), names)
+                for label, (path, z) in runs.items()
+            }
+            if str(th) in pca_other:
+                row["pca"] = _brief(image_metrics(pca_other[str(th)], ref_v), names)
+            results["other_views"][str(th)] = row
     return results, renders, ref
+
+
+def _brief(metrics, names: list[str]) -> dict:
+    return {k: v for k, v in summarise(metrics, names).items() if k != "per_material"}
 
 
 def plot_comparison(

@@ -129,14 +129,18 @@ class LitPixelLoss:
     def images(self, flat: Tensor) -> Tensor:
         return tonemap_gamma(shared_input_forward(flat, self.x, self.hidden) * self.cos)
 
-    def loss(self, pred: Tensor, target: Tensor, relative: bool = False) -> Tensor:
-        """Mean over materials of the whole-image MSE. ``relative``: each material's MSE is
-        divided by its target's mean squared (tonemapped) value plus ``RELATIVE_FLOOR``, so
-        dark materials weigh as much as bright ones (SSIM is averaged per material)."""
+    def per_material(self, pred: Tensor, target: Tensor, relative: bool = False) -> Tensor:
+        """(K,) whole-image MSE per material. ``relative``: each material's MSE is divided by
+        its target's mean squared (tonemapped) value plus ``RELATIVE_FLOOR``, so dark
+        materials weigh as much as bright ones (SSIM is averaged per material)."""
         per = ((pred - target) ** 2).flatten(1).sum(1) / self.norm
         if relative:
             per = per / ((target**2).flatten(1).sum(1) / self.norm + RELATIVE_FLOOR)
-        return per.mean()
+        return per
+
+    def loss(self, pred: Tensor, target: Tensor, relative: bool = False) -> Tensor:
+        """Mean over materials of ``per_material``."""
+        return self.per_material(pred, target, relative).mean()
 
 
 def shared_input_forward(flat: Tensor, x: Tensor, hidden: tuple[int, ...] = (21, 21)) -> Tensor:

@@ -213,7 +213,7 @@ def _bundle_model(bundle_dir: Path | None) -> Path:
 
 def cmd_bench(args) -> int:
     from training.autoencoder.data import load_data
-    from training.autoencoder.evaluate import plot_comparison, reconstruction_table
+    from training.autoencoder.evaluate import OTHER_VIEWS, plot_comparison, reconstruction_table
 
     data = load_data(args.data_dir)
     models = {"ae_image_loss": args.model or _bundle_model(None)}
@@ -222,14 +222,24 @@ def cmd_bench(args) -> int:
     if args.extra_model:
         models["ae_image_loss_extra_data"] = args.extra_model
     results, renders, ref = reconstruction_table(
-        data, models, with_pca=not args.no_pca, pca_cache=args.pca_cache
+        data,
+        models,
+        with_pca=not args.no_pca,
+        pca_cache=args.pca_cache,
+        refined=("ae_image_loss",),
+        other_views=OTHER_VIEWS,
     )
     train_res, _, _ = reconstruction_table(
-        data, {"ae_image_loss": models["ae_image_loss"]}, False, data.split["train"]
+        data,
+        {"ae_image_loss": models["ae_image_loss"]},
+        False,
+        data.split["train"],
+        refined=("ae_image_loss",),
     )
-    results["train_split_ae_image_loss"] = {
-        k: v for k, v in train_res["ae_image_loss"].items() if k != "per_material"
-    }
+    for label in ("ae_image_loss", "ae_image_loss_refined"):
+        results[f"train_split_{label}"] = {
+            k: v for k, v in train_res[label].items() if k != "per_material"
+        }
     results["command"] = _command_line()
     results["models"] = {k: str(v) for k, v in models.items()}
     args.results.mkdir(parents=True, exist_ok=True)

@@ -91,6 +91,52 @@ def test_table_then_bench_regenerates_charts(tmp_path):
             str(res / "lod_weights.npz"),
         ).stdout
     )
+    # the anisotropic analytic materials, merged into the same table (tiny recipe)
+    _run(
+        "lod-table",
+        "--aniso",
+        "--out",
+        str(res / "lod_table.json"),
+        "--weights",
+        str(res / "lod_weights.npz"),
+        "--samples",
+        "2000",
+        "--epochs",
+        "1",
+        "--analytic-steps",
+        "3",
+        "--pixels",
+        "16",
+        "32",
+        "--widths",
+        "4",
+    )
+    table = json.loads((res / "lod_table.json").read_text())
+    assert "alumina-oxide" in table["materials"]
+    w = np.load(res / "lod_weights.npz")
+    for name in ("aniso-ggx-strong", "aniso-ggx-near-iso"):
+        e = table["materials"][name]
+        assert (
+            e["reference"] == "analytic" and e["anisotropic"] and e["full"] == "nbrdf-21x21-aniso"
+        )
+        assert e["reference_source"].startswith("aniso-ggx:")
+        assert set(e["candidates"]) == {
+            "blinn-phong",
+            "ggx",
+            "cook-torrance",
+            "nbrdf-4x4",
+            "nbrdf-21x21",
+            "nbrdf-4x4-aniso",
+            "nbrdf-21x21-aniso",
+        }
+        assert e["candidates"]["nbrdf-4x4-aniso"]["samples"] == 5 * 2000
+        assert not e["candidates"]["nbrdf-4x4"]["anisotropic"]
+        assert w[f"{name}/nbrdf-21x21-aniso"].shape == (675,)
+    ggx = {
+        n: 1 - table["materials"][n]["candidates"]["ggx"]["scores"]["32"]["environment"]["ssim"]
+        for n in ("aniso-ggx-strong", "aniso-ggx-near-iso")
+    }
+    assert ggx["aniso-ggx-near-iso"] < ggx["aniso-ggx-strong"]  # isotropic GGX fits one only
     (res / "lod_gl_timing.json").write_text(
         json.dumps(
             {
@@ -106,13 +152,27 @@ def test_table_then_bench_regenerates_charts(tmp_path):
     docs = tmp_path / "benchmarks.md"
     docs.write_text("# Benchmarks\n\n## Other\n\nkept\n")
     out = _run("bench", "--results", str(res), "--docs", str(docs)).stdout
-    for name in ("speed_accuracy.png", "speed_accuracy_materials.png", "lod_savings.png"):
+    for name in (
+        "speed_accuracy.png",
+        "speed_accuracy_materials.png",
+        "speed_accuracy_library.png",
+        "lod_savings.png",
+        "lod_savings_library.png",
+        "lod_aniso.png",
+    ):
         p = res / name
         assert p.read_bytes()[:4] == b"\x89PNG" and name in out
     sav = json.loads((res / "lod_savings.json").read_text())
     assert sav["materials"] == 1 and all(r["memory_ratio"] <= 1 for r in sav["settings"])
+    # alumina-oxide is in the sample scene and the library; the analytic entries in neither
+    assert sav["scenes"]["library"]["materials"] == 1
+    assert sav["scenes"]["sample"]["settings"] == sav["settings"]
+    ani = json.loads((res / "lod_aniso.json").read_text())["materials"]
+    assert set(ani) == {"aniso-ggx-strong", "aniso-ggx-near-iso"}
+    assert all(c["input"] in ("hd6", "hd6-aniso") for m in ani.values() for c in m["choices"])
     text = docs.read_text()
     assert "## Other\n\nkept" in text and "## Speed against accuracy and level of detail" in text
+    assert "LOD savings on the whole library" in text and "| aniso-ggx-strong | 32 |" in text
     (res / "speed_accuracy.png").unlink()
     _run("bench", "--results", str(res), "--docs", str(docs))
     assert (res / "speed_accuracy.png").is_file()

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from training.lod import TABLE_PATH
-from training.lod.candidates import FULL, all_candidates
+from training.lod.candidates import FULL, all_candidates, aniso_candidates
 from training.lod.selector import NO_TABLE, candidate_costs, check_request, choose, cost_order
 
 SIZES = (32, 64, 128, 256)
@@ -53,7 +53,8 @@ def test_cheapest_meeting_budget_is_chosen():
     assert r["choice"]["candidate"] == "nbrdf-8x8"
     assert abs(r["choice"]["ssim_loss"] - 0.004) < 1e-12
     assert "cheapest" in r["reason"] and len(r["candidates"]) == len(order)
-    assert [c["candidate"] for c in r["candidates"]] == order  # every candidate, cost order
+    # every candidate of the entry, in cost order (the anisotropic ones are not in this entry)
+    assert [c["candidate"] for c in r["candidates"]] == [n for n in order if n in losses]
     assert choose("m", e, 64, 0.002, "all", costs)["choice"]["candidate"] == "nbrdf-16x16"
     # nothing cheaper than the full network meets a zero budget...
     losses[FULL] = dict.fromkeys(SIZES, 0.01)
@@ -125,9 +126,9 @@ def test_committed_table_is_monotone():
         pytest.skip("no committed LOD table")
     table = json.loads(TABLE_PATH.read_text())
     costs = candidate_costs(None, None)
-    rank = {n: i for i, n in enumerate(cost_order(costs))}
     budgets = (0.0005, 0.002, 0.005, 0.01, 0.05)
     for name, e in table["materials"].items():
+        rank = {n: i for i, n in enumerate(cost_order(costs, e.get("full", FULL)))}
         for px in (16, 32, 64, 128, 256, 512):
             picks = [
                 rank[choose(name, e, px, b, costs=costs)["choice"]["candidate"]] for b in budgets
@@ -139,3 +140,70 @@ def test_committed_table_is_monotone():
                 for px in (16, 32, 64, 128, 256, 512)
             ]
             assert picks == sorted(picks), (name, b, picks)
+
+
+FULL_ANISO = "nbrdf-21x21-aniso"
+
+
+def aniso_entry(losses: dict[str, float]) -> dict:
+    e = entry_from({n: dict.fromkeys(SIZES, v) for n, v in losses.items()})
+    return {**e, "reference": "analytic", "anisotropic": True, "full": FULL_ANISO}
+
+
+def test_aniso_networks_cost_like_the_iso_network_of_their_width_ties_go_to_iso():
+    costs = gl_costs()
+    for n in aniso_candidates():
+        base = n.removesuffix("-aniso")
+        assert costs[n]["costs_of"] == base and costs[n]["input"] == "hd6-aniso"
+        for k in ("gl_ms", "memory_bytes", "mult_adds"):
+            assert costs[n][k] == costs[base][k]
+    order = cost_order(costs, FULL_ANISO)
+    assert order[-1] == FULL_ANISO
+    for n in aniso_candidates():
+        assert order.index(n.removesuffix("-aniso")) < order.index(n)
+    assert cost_order(costs)[-1] == FULL  # isotropic materials: the 675-weight hd6 network
+
+
+def test_data_decides_the_input_of_an_anisotropic_material():
+    costs = gl_costs()
+    all_iso = {n: 0.3 for n in all_candidates()}
+    # nearly isotropic: an isotropic candidate meets the budget, so it is chosen (was refused)
+    e = aniso_entry({**all_iso, "ggx": 0.001, "nbrdf-8x8-aniso": 0.001, FULL_ANISO: 0.0})
+    r = choose("a", e, 64, 0.005, costs=costs)
+    assert r["choice"]["candidate"] == "ggx" and r["input"] == "hd6" and r["anisotropic"]
+    # strongly anisotropic: only the hd6-aniso networks are good enough
+    e = aniso_entry({**all_iso, "nbrdf-8x8-aniso": 0.004, FULL_ANISO: 0.001})
+    r = choose("a", e, 64, 0.005, costs=costs)
+    assert r["choice"]["candidate"] == "nbrdf-8x8-aniso" and r["input"] == "hd6-aniso"
+    assert choose("a", e, 64, 0.002, costs=costs)["choice"]["candidate"] == FULL_ANISO
+    # equal loss at equal cost: the isotropic input wins
+    e = aniso_entry({**all_iso, "nbrdf-8x8": 0.004, "nbrdf-8x8-aniso": 0.004, FULL_ANISO: 0.0})
+    assert choose("a", e, 64, 0.005, costs=costs)["choice"]["candidate"] == "nbrdf-8x8"
+    # nothing meets the budget: the full anisotropic network, named in the reason
+    e = aniso_entry({**all_iso, FULL_ANISO: 0.01, FULL: 0.02})
+    r = choose("a", e, 64, 0.005, costs=costs)
+    assert r["choice"]["candidate"] == FULL_ANISO and FULL_ANISO in r["reason"]
+    assert r["input"] == "hd6-aniso" and r["candidates"][-1]["candidate"] == FULL_ANISO
+    # the isotropic 21x21 costs as much as the anisotropic one and comes first
+    e = aniso_entry({**all_iso, FULL: 0.001, FULL_ANISO: 0.001})
+    assert choose("a", e, 64, 0.005, costs=costs)["choice"]["candidate"] == FULL
+
+
+def test_committed_aniso_entries_need_aniso_input_only_where_anisotropic():
+    """The committed table: the nearly isotropic truth never needs the anisotropic input at
+    the savings settings; the strongly anisotropic one needs it at the tight ones."""
+    if not TABLE_PATH.is_file():
+        pytest.skip("no committed LOD table")
+    from training.lod.aniso import ANISO_MATERIALS
+    from training.lod.savings import SETTINGS
+
+    mats = json.loads(TABLE_PATH.read_text())["materials"]
+    if not all(n in mats for n in ANISO_MATERIALS):
+        pytest.skip("no anisotropic entries in the committed table")
+    costs = candidate_costs(None, None)
+    near = [choose("n", mats["aniso-ggx-near-iso"], p, b, costs=costs) for p, b in SETTINGS]
+    strong = [choose("s", mats["aniso-ggx-strong"], p, b, costs=costs) for p, b in SETTINGS]
+    assert all(r["input"] == "hd6" for r in near[:-1]), [r["choice"]["candidate"] for r in near]
+    assert sum(r["input"] == "hd6-aniso" for r in strong) > sum(
+        r["input"] == "hd6-aniso" for r in near
+    )

@@ -27,7 +27,11 @@ def results(client, tmp_path_factory):
     names = list(all_candidates())
     loss = {n: 0.05 for n in names}
     loss.update({"nbrdf-12x12": 0.003, FULL: 0.0})
-    (d / "lod_table.json").write_text(json.dumps({"materials": {"brass": _entry(loss)}}))
+    aniso = _entry({**loss, "nbrdf-12x12": 0.05, "nbrdf-8x8-aniso": 0.004})
+    aniso.update(reference="analytic", anisotropic=True, full="nbrdf-21x21-aniso")
+    aniso["candidates"]["nbrdf-21x21-aniso"] = aniso["candidates"][FULL]
+    mats = {"brass": _entry(loss), "aniso-ggx-strong": aniso}
+    (d / "lod_table.json").write_text(json.dumps({"materials": mats}))
     gl = {
         "renderer": "test",
         "candidates": {
@@ -50,11 +54,27 @@ def test_lod_choice_and_reasons(client, results):
     assert body["choice"]["candidate"] == "nbrdf-12x12"
     assert body["input"] == "hd6" and body["table"] is True
     assert len(body["candidates"]) == len(all_candidates())
+    assert all(c["input"] == "hd6" for c in body["candidates"])
     verdicts = {c["candidate"]: c["meets_budget"] for c in body["candidates"]}
     assert verdicts["ggx"] is False and verdicts[FULL] is True
     assert "cheapest" in body["reason"]
     loose = client.get("/api/materials/brass/lod", params={"pixels": 64, "budget": 0.1}).json()
     assert loose["choice"]["candidate"] == body["candidates"][0]["candidate"]
+
+
+def test_analytic_aniso_entry_outside_the_catalog(client, results):
+    """An anisotropic analytic material of the table (not a catalog material) is answered;
+    the hd6-aniso network is chosen where only it meets the budget, at its iso twin's cost."""
+    r = client.get("/api/materials/aniso-ggx-strong/lod", params={"pixels": 64, "budget": 0.005})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["choice"]["candidate"] == "nbrdf-8x8-aniso" and body["input"] == "hd6-aniso"
+    assert body["anisotropic"] and body["full"] == "nbrdf-21x21-aniso"
+    assert body["choice"]["gl_ms"] == next(
+        c["gl_ms"] for c in body["candidates"] if c["candidate"] == "nbrdf-8x8"
+    )
+    assert body["candidates"][-1]["candidate"] == "nbrdf-21x21-aniso"
+    assert client.get("/api/materials/aniso-ggx-other/lod").status_code == 404
 
 
 def test_material_without_table_gets_full(client, results):
@@ -90,7 +110,7 @@ def test_unknown_material_is_404(client, results):
 def test_benchmarks_lists_and_serves_charts(client, results):
     body = client.get("/api/benchmarks").json()
     assert [c["file"] for c in body["charts"]] == ["speed_accuracy.png"]
-    assert body["lod_table"]["materials"] == ["brass"]
+    assert body["lod_table"]["materials"] == ["aniso-ggx-strong", "brass"]
     r = client.get(body["charts"][0]["url"])
     assert r.status_code == 200 and r.headers["content-type"] == "image/png"
     assert r.content[:4] == b"\x89PNG"

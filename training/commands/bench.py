@@ -17,7 +17,18 @@ REPO = Path(__file__).resolve().parents[2]
 
 def register(sub: argparse._SubParsersAction) -> None:
     t = sub.add_parser("lod-table", help="fit, render and score the LOD candidates of a scene")
-    t.add_argument("materials", nargs="*", help="library names (default: the sample scene)")
+    t.add_argument(
+        "materials",
+        nargs="*",
+        help="library names (default: the sample scene); with --aniso, names of "
+        "training.lod.aniso.ANISO_MATERIALS (default: all of them)",
+    )
+    t.add_argument(
+        "--aniso",
+        action="store_true",
+        help="the anisotropic analytic materials (aniso-ggx truth as reference; isotropic and "
+        "hd6-aniso candidates fitted to it, training.lod.aniso)",
+    )
     t.add_argument("--data-dir", type=Path, default=None)
     t.add_argument("--out", type=Path, default=TABLE_PATH)
     t.add_argument("--weights", type=Path, default=WEIGHTS_PATH)
@@ -32,6 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--epochs", type=int, default=None, help="distillation epochs")
     t.add_argument("--analytic-steps", type=int, default=None)
     t.add_argument("--pixels", type=int, nargs="+", default=None)
+    t.add_argument("--widths", type=int, nargs="+", default=None, help="hidden widths (tests)")
     t.set_defaults(func=cmd_table)
 
     b = sub.add_parser("bench", help="regenerate the speed/accuracy and LOD charts (JSON + PNG)")
@@ -64,8 +76,18 @@ def cmd_table(args) -> int:
     from training.lod.scene import SceneMaterial, sample_scene
     from training.lod.table import TableConfig, build
 
-    scene = sample_scene(args.data_dir)
-    if args.materials:
+    if args.aniso:
+        from training.lod.aniso import ANISO_MATERIALS
+
+        bad = [n for n in args.materials if n not in ANISO_MATERIALS]
+        if bad:
+            raise ValueError(
+                f"unknown anisotropic material(s) {bad}; known: {list(ANISO_MATERIALS)}"
+            )
+        scene = [SceneMaterial(n, n) for n in (args.materials or ANISO_MATERIALS)]
+    else:
+        scene = sample_scene(args.data_dir)
+    if args.materials and not args.aniso:
         known = {m.name: m for m in scene}
         scene = [known.get(n, SceneMaterial(n, n)) for n in args.materials]
     done = set()
@@ -82,12 +104,18 @@ def cmd_table(args) -> int:
         "max_epochs": args.epochs,
         "analytic_steps": args.analytic_steps,
         "pixels": tuple(args.pixels) if args.pixels else None,
+        "widths": tuple(args.widths) if args.widths else None,
     }
     cfg = dataclasses.replace(TableConfig(), **{k: v for k, v in over.items() if v is not None})
     if any(p < 8 or p > 1024 for p in cfg.pixels):
         raise ValueError("pixels must be in [8, 1024]")
     print(f"{len(todo)} materials: {', '.join(m.name for m in todo)}", flush=True)
-    doc = build(todo, cfg, args.out, args.weights, _command(), args.data_dir)
+    if args.aniso:
+        from training.lod.aniso import build_aniso
+
+        doc = build_aniso([m.name for m in todo], cfg, args.out, args.weights, _command())
+    else:
+        doc = build(todo, cfg, args.out, args.weights, _command(), args.data_dir)
     print(f"wrote {args.out} ({len(doc['materials'])} materials) and {args.weights}")
     print("timing (s):", doc["runs"][-1]["timing_s"])
     return 0
@@ -96,7 +124,7 @@ def cmd_table(args) -> int:
 def cmd_bench(args) -> int:
     import json
 
-    from training.lod import charts, savings
+    from training.lod import aniso, charts, savings
 
     res = args.results
     table_path = args.table or res / TABLE_PATH.name
@@ -112,8 +140,9 @@ def cmd_bench(args) -> int:
     gl = json.loads(gl_path.read_text()) if gl_path.is_file() else None
     if gl is None:
         print(f"note: {gl_path} missing; run `nbrdf bench-gl` for moderngl frame times")
-    written = charts.write_all(table, costs, gl, res)
-    written += savings.write(table, costs, gl, res)
+    written = charts.write_all(table, costs, gl, res, args.data_dir)
+    written += aniso.write(table, costs, gl, res)
+    written += savings.write(table, costs, gl, res, args.data_dir)
     if args.docs:
         from training.lod.docs import update_section
 

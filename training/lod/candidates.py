@@ -3,6 +3,13 @@
 Analytic fits (``training.baselines``: Blinn-Phong, GGX, Cook-Torrance, each with a Lambert
 diffuse term), NBRDFs with two hidden layers of width 4, 8, 12 and 16 distilled from the
 material's 675-weight network (the teacher), and the 675-weight (21, 21) network itself.
+Every one of them takes the isotropic 6-input encoding (``hd6``, phi_h = 0).
+
+Anisotropic materials (the analytic ``aniso-ggx`` truths of ``training.lod.aniso``) also get
+``nbrdf-WxW-aniso``: networks of the same widths on the ``hd6-aniso`` input (phi_h kept). They
+have the same weights and multiply-adds as the isotropic network of that width and are given
+its measured costs (not measured separately: the shader differs only in the input encoding,
+and the anisotropic one skips the rotation by -phi_h).
 
 Costs that do not depend on the weights: stored floats (memory = 4 bytes each) and, for the
 networks, multiply-adds per evaluation. Measured costs (moderngl ms per 256 x 256 frame, torch
@@ -20,6 +27,8 @@ FULL = "nbrdf-21x21"
 """the released 675-weight network: always available, the fallback of every choice"""
 ANALYTIC = ("blinn-phong", "ggx", "cook-torrance")
 DISTILLED_WIDTHS = (4, 8, 12, 16)
+ANISO_SUFFIX = "-aniso"
+"""``nbrdf-8x8-aniso``: the 8x8 network on the ``hd6-aniso`` input"""
 
 
 @dataclass(frozen=True)
@@ -32,6 +41,8 @@ class Candidate:
     """stored float32 values"""
     hidden: tuple[int, ...] | None = None
     """hidden widths of a network candidate"""
+    anisotropic: bool = False
+    """network on the ``hd6-aniso`` input (phi_h kept); False: ``hd6`` or an analytic model"""
 
     @property
     def memory_bytes(self) -> int:
@@ -45,13 +56,24 @@ class Candidate:
         widths = (6, *self.hidden, 3)
         return int(sum(a * b for a, b in zip(widths[:-1], widths[1:])))
 
+    @property
+    def input(self) -> str:
+        """network input encoding: 'hd6' or 'hd6-aniso' ('hd6' for analytic models too)"""
+        return "hd6-aniso" if self.anisotropic else "hd6"
 
-def nbrdf_name(hidden: tuple[int, ...]) -> str:
-    return "nbrdf-" + "x".join(map(str, hidden))
+    @property
+    def base(self) -> str:
+        """the isotropic candidate whose costs this one has (itself when isotropic)"""
+        return self.name.removesuffix(ANISO_SUFFIX)
+
+
+def nbrdf_name(hidden: tuple[int, ...], anisotropic: bool = False) -> str:
+    return "nbrdf-" + "x".join(map(str, hidden)) + (ANISO_SUFFIX if anisotropic else "")
 
 
 def all_candidates() -> dict[str, Candidate]:
-    """Every candidate, keyed by name, analytic first, then networks by size."""
+    """Every isotropic candidate, keyed by name, analytic first, then networks by size (the
+    candidates of every library material; what ``server.lod_gl`` and ``lod_costs`` measure)."""
     from training.baselines import BASELINES
 
     out = {m: Candidate(m, "analytic", BASELINES[m].n_params) for m in ANALYTIC}
@@ -61,8 +83,22 @@ def all_candidates() -> dict[str, Candidate]:
     return out
 
 
+def aniso_candidates() -> dict[str, Candidate]:
+    """The ``hd6-aniso`` networks, keyed by name, by size (widths of the table and 21x21)."""
+    out = {}
+    for w in (*DISTILLED_WIDTHS, 21):
+        h = (w, w)
+        out[nbrdf_name(h, True)] = Candidate(nbrdf_name(h, True), "nbrdf", n_weights(h), h, True)
+    return out
+
+
+def every_candidate() -> dict[str, Candidate]:
+    """Isotropic candidates, then the anisotropic networks."""
+    return {**all_candidates(), **aniso_candidates()}
+
+
 def candidate(name: str) -> Candidate:
-    c = all_candidates()
+    c = every_candidate()
     if name not in c:
         raise KeyError(f"unknown LOD candidate {name!r}; known: {', '.join(c)}")
     return c[name]

@@ -4,8 +4,12 @@
 of 1 - SSIM and MAE at one on-screen size against moderngl shading ms per 256 x 256 frame,
 torch CPU microseconds per evaluation and memory; materials scored against the teacher and
 against measured ground truth drawn separately. ``speed_accuracy_materials.png``: one panel per
-material, 1 - SSIM against shading cost at every measured size. ``speed_accuracy.json``: the
-numbers of the aggregated chart.
+material of the sample scene and per anisotropic analytic material (anisotropic networks drawn
+hollow), 1 - SSIM against shading cost at every measured size (a panel per material stays
+legible for the ~27 of those, not for the 159 of the library). ``speed_accuracy_library.png``:
+every library material of the table, per candidate and size, the distribution (box: quartiles,
+whiskers: 5th-95th percentile, dots: RGL-data materials) of 1 - SSIM. ``speed_accuracy.json``:
+the numbers of the aggregated chart.
 """
 
 from __future__ import annotations
@@ -136,9 +140,14 @@ def speed_accuracy(table: dict, costs: dict, path: Path, pixels: int = AGG_PIXEL
     return agg
 
 
-def per_material(table: dict, costs: dict, path: Path) -> None:
+def per_material(table: dict, costs: dict, path: Path, names=None) -> None:
+    """One panel per material of ``names`` (default: all of the table)."""
     plt = _plt()
-    mats = sorted(table["materials"].items(), key=lambda kv: (kv[1]["reference"], kv[0]))
+    keep = set(table["materials"] if names is None else names)
+    mats = sorted(
+        ((n, m) for n, m in table["materials"].items() if n in keep),
+        key=lambda kv: (kv[1]["reference"], kv[0]),
+    )
     cols = 5
     rows = -(-len(mats) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.6 * rows), squeeze=False)
@@ -156,12 +165,22 @@ def per_material(table: dict, costs: dict, path: Path) -> None:
                 for n in order
                 if n in m["candidates"]
             ]
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], ".", label=f"{px} px", ms=5)
+            iso = [p for p in pts if not p[2].endswith("-aniso")]
+            ani = [p for p in pts if p[2].endswith("-aniso")]
+            (line,) = ax.plot([p[0] for p in iso], [p[1] for p in iso], ".", label=f"{px} px", ms=5)
+            if ani:
+                ax.plot(
+                    [p[0] for p in ani],
+                    [p[1] for p in ani],
+                    "o",
+                    mfc="none",
+                    color=line.get_color(),
+                    ms=5,
+                )
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_title(
-            f"{name} ({'RGL data' if m['reference'] != 'teacher' else 'teacher'})", fontsize=7
-        )
+        ref = {"teacher": "teacher", "analytic": "analytic truth; o: hd6-aniso"}
+        ax.set_title(f"{name} ({ref.get(m['reference'], 'RGL data')})", fontsize=7)
         ax.tick_params(labelsize=6)
         ax.grid(True, which="both", alpha=0.2)
     for ax in list(axes.flat)[len(mats) :]:
@@ -178,25 +197,83 @@ def per_material(table: dict, costs: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def write_all(table: dict, costs_doc: dict | None, gl_doc: dict | None, res: Path) -> list[Path]:
+def library(table: dict, costs: dict, path: Path) -> dict:
+    """Per size a panel: per isotropic candidate, the spread of 1 - SSIM over every library
+    material of the table (teacher-scored: box and whiskers; RGL-scored: red dots)."""
+    plt = _plt()
+    mats = {n: m for n, m in table["materials"].items() if m["reference"] != "analytic"}
+    order = [n for n in cost_order(costs) if not n.endswith("-aniso")]
+    order = [n for n in order if any(n in m["candidates"] for m in mats.values())]
+    sizes = sorted(
+        {int(s) for m in mats.values() for c in m["candidates"].values() for s in c["scores"]}
+    )
+    fig, axes = plt.subplots(1, len(sizes), figsize=(3.6 * len(sizes), 4.2), squeeze=False)
+    stats: dict[str, dict] = {}
+    for ax, px in zip(axes[0], sizes):
+        teach, rgl = [], []
+        for n in order:
+            v = {
+                k: max(losses_at(m["candidates"][n]["scores"], px, "all")[0], FLOOR)
+                for k, m in mats.items()
+                if n in m["candidates"]
+            }
+            teach.append([x for k, x in v.items() if mats[k]["reference"] == "teacher"])
+            rgl.append([x for k, x in v.items() if mats[k]["reference"] != "teacher"])
+            t = np.asarray(teach[-1]) if teach[-1] else np.asarray([np.nan])
+            q = np.nanpercentile(t, [5, 25, 50, 75, 95])
+            stats.setdefault(str(px), {})[n] = {
+                "n_teacher": len(teach[-1]),
+                "p5_q25_median_q75_p95": [float(x) for x in q],
+                "rgl": rgl[-1],
+            }
+        pos = list(range(1, len(order) + 1))
+        ax.boxplot([t or [np.nan] for t in teach], positions=pos, whis=(5, 95), showfliers=False)
+        for i, r in zip(pos, rgl):
+            ax.plot([i] * len(r), r, ".", color="tab:red", ms=3)
+        ax.set_yscale("log")
+        ax.set_xticks(pos, [n.replace("nbrdf-", "") for n in order], rotation=60, fontsize=7)
+        ax.set_title(f"{px} px", fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, which="both", axis="y", alpha=0.2)
+    axes[0][0].set_ylabel("1 - SSIM (worse of directional / environment)", fontsize=8)
+    n_t = sum(m["reference"] == "teacher" for m in mats.values())
+    fig.suptitle(
+        f"Every library material: {n_t} vs their teacher (boxes: quartiles, whiskers 5-95 %), "
+        f"{len(mats) - n_t} vs measured RGL data (red dots); candidates in cost order",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return stats
+
+
+def write_all(
+    table: dict, costs_doc: dict | None, gl_doc: dict | None, res: Path, data_dir=None
+) -> list[Path]:
     from training.formats.errors import atomic_write_text
+    from training.lod.savings import sample_names
 
     costs = candidate_costs(costs_doc, gl_doc)
     res.mkdir(parents=True, exist_ok=True)
-    p1, p2, pj = (
+    p1, p2, p3, pj = (
         res / "speed_accuracy.png",
         res / "speed_accuracy_materials.png",
+        res / "speed_accuracy_library.png",
         res / "speed_accuracy.json",
     )
     agg = speed_accuracy(table, costs, p1)
-    per_material(table, costs, p2)
+    analytic = [n for n, m in table["materials"].items() if m["reference"] == "analytic"]
+    per_material(table, costs, p2, sample_names(table, data_dir) + analytic)
+    lib = library(table, costs, p3)
     doc = {
         "pixels": AGG_PIXELS,
         "lighting": "all (worse of directional and environment)",
         "costs": costs,
         "aggregate": agg,
+        "library": lib,
         "gl_renderer": (gl_doc or {}).get("renderer"),
         "command": "nbrdf bench",
     }
     atomic_write_text(pj, json.dumps(doc, indent=1) + "\n")
-    return [p1, p2, pj]
+    return [p1, p2, p3, pj]

@@ -1,8 +1,13 @@
-"""Savings of LOD selection on the sample scene: for a few (pixels, budget) settings, every
-material of the table gets the selector's choice; totals of shading cost (moderngl ms per
-256 x 256 frame, summed over materials, so the ratio is the one for equal-sized objects) and
-of memory, against always using the 675-weight network. JSON + PNG under
-``benchmarks/results/lod_savings.*``."""
+"""Savings of LOD selection on a scene: for a few (pixels, budget) settings, every material of
+the scene gets the selector's choice; totals of shading cost (moderngl ms per 256 x 256 frame,
+summed over materials, so the ratio is the one for equal-sized objects) and of memory, against
+always using the 675-weight network.
+
+Two scenes: 'sample' (the sample scene of ``training.lod.scene``: 5 RGL measurements + the 20
+autoencoder test-split materials; ``benchmarks/results/lod_savings.json`` top level and
+``lod_savings.png``) and 'library' (every library material in the table, i.e. all 159 when the
+table is complete; ``scenes.library`` and ``lod_savings_library.png``). The analytic
+anisotropic entries (``training.lod.aniso``) are in neither: they are not library materials."""
 
 from __future__ import annotations
 
@@ -17,8 +22,14 @@ SETTINGS = ((32, 0.02), (64, 0.01), (64, 0.005), (128, 0.005), (256, 0.002), (25
 """(pixels, budget = largest SSIM loss) pairs of the report"""
 
 
-def report(table: dict, costs: dict, settings=SETTINGS, lighting: str = "all") -> dict:
-    names = sorted(table["materials"])
+def library_names(table: dict) -> list[str]:
+    """Table materials that are library materials (not the analytic anisotropic entries)."""
+    return sorted(n for n, e in table["materials"].items() if e.get("reference") != "analytic")
+
+
+def report(table: dict, costs: dict, settings=SETTINGS, lighting: str = "all", names=None) -> dict:
+    """Savings over ``names`` (default: every library material of the table)."""
+    names = sorted(names) if names is not None else library_names(table)
     full = costs[FULL]
     rows = []
     for px, budget in settings:
@@ -43,7 +54,7 @@ def report(table: dict, costs: dict, settings=SETTINGS, lighting: str = "all") -
     return {"materials": len(names), "settings": rows}
 
 
-def chart(doc: dict, path: Path) -> None:
+def chart(doc: dict, path: Path, title: str | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -64,7 +75,7 @@ def chart(doc: dict, path: Path) -> None:
     axes[0].set_xticks(list(x), labels, fontsize=7)
     axes[0].set_ylabel("scene total / always 675 weights")
     axes[0].legend(fontsize=7)
-    axes[0].set_title(f"Scene of {doc['materials']} materials", fontsize=9)
+    axes[0].set_title(title or f"Scene of {doc['materials']} materials", fontsize=9)
     names = sorted({c for r in rows for c in r["counts"]})
     bottom = [0] * len(rows)
     for n in names:
@@ -80,12 +91,30 @@ def chart(doc: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def write(table: dict, costs_doc: dict | None, gl_doc: dict | None, res: Path) -> list[Path]:
+def sample_names(table: dict, data_dir=None) -> list[str]:
+    """The sample scene's materials that are in the table."""
+    from training.lod.scene import sample_scene
+
+    return sorted(m.name for m in sample_scene(data_dir) if m.name in table["materials"])
+
+
+def write(
+    table: dict, costs_doc: dict | None, gl_doc: dict | None, res: Path, data_dir=None
+) -> list[Path]:
     from training.formats.errors import atomic_write_text
 
-    doc = report(table, candidate_costs(costs_doc, gl_doc))
-    doc["command"] = "nbrdf bench"
-    pj, pp = res / "lod_savings.json", res / "lod_savings.png"
+    costs = candidate_costs(costs_doc, gl_doc)
+    sample = report(table, costs, names=sample_names(table, data_dir))
+    library = report(table, costs)
+    doc = {
+        **sample,
+        "scene": "sample",
+        "scenes": {"sample": sample, "library": library},
+        "command": "nbrdf bench",
+    }
+    pj = res / "lod_savings.json"
+    pp, pl = res / "lod_savings.png", res / "lod_savings_library.png"
     atomic_write_text(pj, json.dumps(doc, indent=1) + "\n")
-    chart(doc, pp)
-    return [pj, pp]
+    chart(sample, pp, f"Sample scene: {sample['materials']} materials")
+    chart(library, pl, f"Library: {library['materials']} materials")
+    return [pj, pp, pl]

@@ -9,9 +9,17 @@ budget never picks a more expensive model. Above the largest measured size the l
 used and the answer says so.
 
 Cost order: the moderngl shading time per 256 x 256 frame when measured (``lod_gl_timing.json``),
-else the candidates' static order (analytic, then networks by size); ties by memory. The full
-675-weight network is always last and is the answer when nothing cheaper meets the budget, or
-when the material has no table.
+else the candidates' static order (analytic, then networks by size); at equal cost the
+isotropic candidate comes first (an ``nbrdf-WxW-aniso`` network has the measured costs of
+``nbrdf-WxW``), so ties go to the 6-input isotropic encoding. The material's full network (the
+675-weight ``nbrdf-21x21``; ``nbrdf-21x21-aniso`` for an anisotropic material, the entry's
+``full``) is always last and is the answer when nothing cheaper meets the budget, or when the
+material has no table.
+
+Data decides the input: every measured candidate competes on its loss, so an isotropic
+candidate is chosen for a material marked anisotropic when it meets the budget (a nearly
+isotropic material), and the anisotropic input is spent only where no isotropic candidate is
+good enough. Isotropic materials have no anisotropic candidates in the table.
 """
 
 from __future__ import annotations
@@ -19,7 +27,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from training.lod.candidates import FULL, all_candidates
+from training.lod.candidates import FULL, every_candidate
 
 LIGHTING_CHOICES = ("all", "directional", "environment")
 NO_TABLE = "no LOD table computed for this material: the full 675-weight network is used"
@@ -41,33 +49,45 @@ def check_request(pixels: Any, budget: Any, lighting: str = "all") -> tuple[int,
 
 
 def candidate_costs(costs: dict | None, gl: dict | None) -> dict[str, dict]:
-    """name -> {kind, hidden, memory_bytes, mult_adds, gl_ms, gl_frame_ms, torch_evals_per_s}."""
+    """name -> {kind, hidden, input, anisotropic, memory_bytes, mult_adds, gl_ms, gl_frame_ms,
+    torch_evals_per_s, costs_of}; ``costs_of``: the candidate whose measured costs are used
+    (an anisotropic network gets those of the isotropic one of the same width)."""
     out = {}
     gl_c = (gl or {}).get("candidates", {})
     cpu_c = (costs or {}).get("candidates", {})
-    for name, c in all_candidates().items():
+    for name, c in every_candidate().items():
+        src = name if name in gl_c or name in cpu_c else c.base
         out[name] = {
             "kind": c.kind,
             "hidden": list(c.hidden) if c.hidden else None,
+            "input": c.input,
+            "anisotropic": c.anisotropic,
             "memory_bytes": c.memory_bytes,
             "mult_adds": c.mult_adds,
-            "gl_ms": gl_c.get(name, {}).get("shading_ms"),
-            "gl_frame_ms": gl_c.get(name, {}).get("frame_ms"),
-            "torch_evals_per_s": cpu_c.get(name, {}).get("evals_per_s"),
+            "gl_ms": gl_c.get(src, {}).get("shading_ms"),
+            "gl_frame_ms": gl_c.get(src, {}).get("frame_ms"),
+            "torch_evals_per_s": cpu_c.get(src, {}).get("evals_per_s"),
+            "costs_of": src,
         }
     return out
 
 
-def cost_order(costs: dict[str, dict]) -> list[str]:
-    """Candidate names, cheapest first; the full network last."""
-    static = {n: i for i, n in enumerate(all_candidates())}
+def cost_order(costs: dict[str, dict], full: str = FULL) -> list[str]:
+    """Candidate names, cheapest first (isotropic before anisotropic at equal cost); ``full``
+    last."""
+    cands = every_candidate()
+    static = {n: i for i, n in enumerate(cands)}
+
+    def tie(n: str):
+        c = cands.get(n)
+        return (static.get(c.base, len(static)), c.anisotropic) if c else (len(static), True)
 
     def key(n: str):
         ms = costs[n]["gl_ms"]
-        return (n == FULL, ms if ms is not None else math.inf, static[n], n)
+        return (n == full, ms if ms is not None else math.inf, *tie(n), n)
 
     if all(costs[n]["gl_ms"] is None for n in costs):
-        return sorted(costs, key=lambda n: (n == FULL, static[n]))
+        return sorted(costs, key=lambda n: (n == full, *tie(n), n))
     return sorted(costs, key=key)
 
 
@@ -109,16 +129,16 @@ def choose(
         full = {"candidate": FULL, **costs[FULL]}
         return {**base, "choice": full, "reason": NO_TABLE, "table": False, "candidates": []}
     aniso = bool(entry.get("anisotropic", False))
-    base.update(
-        anisotropic=aniso, input="hd6-aniso" if aniso else "hd6", reference=entry.get("reference")
-    )
+    full = entry.get("full", FULL)
+    full_text = "the full 675-weight network" + ("" if full == FULL else f" ({full})")
+    base.update(anisotropic=aniso, reference=entry.get("reference"), full=full)
     rows, pick = [], None
-    for n in cost_order(costs):
+    for n in cost_order(costs, full):
         cand = entry["candidates"].get(n)
-        if cand is None:
+        if cand is None or n not in costs:
             continue
         loss, mae, used, extra = losses_at(cand["scores"], pixels, lighting)
-        ok = loss <= budget and not (aniso and n != FULL and not cand.get("anisotropic"))
+        ok = loss <= budget
         rows.append(
             {"candidate": n, **costs[n], "ssim_loss": loss, "mae": mae, "meets_budget": bool(ok)}
         )
@@ -126,14 +146,14 @@ def choose(
             pick = rows[-1]
     table_px = used if rows else None
     if pick is None:
-        pick = next((r for r in rows if r["candidate"] == FULL), {"candidate": FULL, **costs[FULL]})
+        pick = next((r for r in rows if r["candidate"] == full), {"candidate": full, **costs[full]})
         why = (
             f"no cheaper candidate has SSIM loss <= {budget:g} at {table_px} px "
-            f"({lighting}); the full 675-weight network is used"
+            f"({lighting}); {full_text} is used"
         )
-    elif pick["candidate"] == FULL:
+    elif pick["candidate"] == full:
         why = (
-            f"only the full 675-weight network has SSIM loss <= {budget:g} at {table_px} px "
+            f"only {full_text} has SSIM loss <= {budget:g} at {table_px} px "
             f"({lighting}): {pick['ssim_loss']:.4g}"
         )
     else:
@@ -143,6 +163,7 @@ def choose(
         )
     if rows and extra:
         why += f"; {pixels} px is above the largest measured size, scores of {table_px} px used"
+    base["input"] = pick.get("input", "hd6")
     return {
         **base,
         "choice": pick,

@@ -27,8 +27,11 @@ router = APIRouter(tags=["level of detail"])
 
 CHARTS = (
     ("speed_accuracy.png", "Speed against accuracy (median over materials)"),
-    ("speed_accuracy_materials.png", "Speed against accuracy per material"),
+    ("speed_accuracy_library.png", "Speed against accuracy over every library material"),
+    ("speed_accuracy_materials.png", "Speed against accuracy per material (sample scene)"),
     ("lod_savings.png", "LOD savings on the sample scene"),
+    ("lod_savings_library.png", "LOD savings on the whole library"),
+    ("lod_aniso.png", "Anisotropic materials: isotropic against anisotropic input"),
     ("fit_sizes.png", "Network size sweep (fitting)"),
     ("stability_grazing.png", "Stability: NBRDF error by theta_i and theta_o"),
     ("stability_analytic.png", "Stability: analytic fits over random starts"),
@@ -75,17 +78,21 @@ def material_lod(
     budget: Annotated[float, Query(description="largest allowed SSIM loss (1 - SSIM)")] = 0.005,
     lighting: Annotated[str, Query(description=" | ".join(LIGHTING_CHOICES))] = "all",
 ) -> dict:
-    """The model a view of ``name`` at ``pixels`` should use under ``budget``, and why."""
-    catalog.entry(name)  # 404 for unknown materials, 422 for malformed names
+    """The model a view of ``name`` at ``pixels`` should use under ``budget``, and why.
+
+    ``name``: a catalog material, or an analytic material of the table that is not in the
+    catalog (the anisotropic ``aniso-ggx-*`` entries of ``training.lod.aniso``)."""
+    table = _json(results / TABLE_PATH.name)
+    entry = (table or {}).get("materials", {}).get(name)
+    if entry is None or entry.get("reference") != "analytic":
+        catalog.entry(name)  # 404 for unknown materials, 422 for malformed names
     if not math.isfinite(budget):
         raise Invalid(f"budget must be a finite number, got {budget}")
     try:
         check_request(pixels, budget, lighting)
     except ValueError as e:
         raise Invalid(str(e)) from None
-    table = _json(results / TABLE_PATH.name)
     costs = candidate_costs(_json(results / COSTS_PATH.name), _json(results / GL_PATH.name))
-    entry = (table or {}).get("materials", {}).get(name)
     out = choose(name, entry, pixels, budget, lighting, costs)
     out["table_source"] = f"benchmarks/results/{TABLE_PATH.name}" if table else None
     return out
@@ -117,6 +124,12 @@ def benchmarks(results: ResultsDep) -> dict:
         "lod_table": summary,
         "gl_renderer": (gl or {}).get("renderer"),
         "savings": None if savings is None else savings.get("settings"),
+        "savings_scenes": None
+        if savings is None
+        else {
+            k: {"materials": v.get("materials"), "settings": v.get("settings")}
+            for k, v in savings.get("scenes", {}).items()
+        },
     }
 
 

@@ -31,8 +31,13 @@ def autoencoder() -> None:
         "Decoded materials from latents outside the training hull (directional albedo above 1 "
         "by a Monte Carlo check at several incidence angles; NaN; negative values):\n\n"
         + "\n".join(rows)
-        + f"\n\nExtrapolation t in [-0.5, 1.5] between library pairs: at most "
-        f"{worst['non_physical']:.0%} non-physical (t = {worst['t']:.1f}). The API flags latents "
+        + "\n\nExtrapolation t in [-0.5, 1.5] between library pairs: "
+        + (
+            f"at most {worst['non_physical']:.0%} non-physical (t = {worst['t']:.1f})."
+            if worst["non_physical"] > 0
+            else "no non-physical decode at any t."
+        )
+        + " The API flags latents "
         f"whose Mahalanobis distance exceeds {d['ood_mahalanobis']:.1f} (a threshold set from "
         "the training latents) as out of distribution and clamps non-physical ones towards the "
         "training mean (`Bundle.flags`, `clamp_latents`). Details: docs/benchmarks.md, "

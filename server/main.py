@@ -64,7 +64,12 @@ async def lifespan(app: FastAPI):
     store = SavedStore(settings.database_path)
     catalog = Catalog(_load_library(settings), bundle, store)
     cache = settings.render_cache_items if settings.render_cache else 0
-    renders = RenderService(cache_items=cache, enabled=settings.gl)
+    renders = RenderService(
+        cache_items=cache,
+        enabled=settings.gl,
+        baked_programs=settings.baked_programs,
+        bake_after_pixels=settings.bake_after_pixels,
+    )
     renders.warm()
     app.state.store = store
     app.state.catalog = catalog

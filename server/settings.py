@@ -40,6 +40,11 @@ class Settings(BaseSettings):
     """cache rendered images keyed by a hash of weights and parameters"""
     render_cache_items: int = Field(256, ge=0)
     """images kept in the render cache (LRU)"""
+    baked_programs: int = Field(64, ge=0)
+    """per-material GL programs with the weights baked in, kept (LRU; 0 = never bake)"""
+    bake_after_pixels: int = Field(256 * 256, ge=0)
+    """pixels a material draws with the uniform-block program before it is baked (0: at once;
+    policy in ``server.render.gl``)"""
     max_body_bytes: int = Field(1_000_000, ge=1024)
     """request bodies larger than this are rejected with 413"""
     max_batch: int = Field(64, ge=1)

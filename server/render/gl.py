@@ -1,11 +1,38 @@
 """The headless GL renderer: one moderngl EGL context (Mesa llvmpipe on CPU machines, the GPU
 driver where there is one). NOT thread-safe: only ``server.render.service`` calls it, from its
-single GL thread."""
+single GL thread.
+
+Two programs draw an NBRDF sphere, both made from the one shared GLSL source
+(``training/glsl/nbrdf_mlp.glsl``):
+
+- the uniform-block program: one program for every material of a hidden size, the weights
+  written to the ``NBRDFWeights`` std140 block (``training.glsl.pack_ubo``) before each draw. No
+  compile per material, but on llvmpipe about 17 ms per 256 px sphere.
+- a baked program per material: ``training.glsl.bake_weights`` turns the block into ``const``
+  arrays of the same packed values (the browser's ``bakeWeights``); the same image within
+  float32 rounding, about 10x faster to draw on llvmpipe (about 2 ms per 256 px sphere), but
+  about 160 ms to compile the first time its source is seen (Mesa's disk cache,
+  ``MESA_SHADER_CACHE_DIR``, makes a later compile of the same source about 5 ms, across
+  restarts too).
+
+Program cache policy (``render_nbrdf(program="auto")``), keyed by a SHA-256 of the packed weight
+bytes and the block sizes: a material is drawn with the uniform-block program until the pixels
+it has drawn that way reach ``bake_after_pixels`` (default 65536, one 256 x 256 frame); its next
+render compiles and uses its baked program. So a one-off latent (a slider drag decoding a new
+material per request) never pays a compile, a material viewed again at 256 px is baked on its
+second render, and a grid of 64 px thumbnails bakes nothing until a material has been drawn 16
+times. Baked programs are kept in an LRU of ``baked_programs`` entries (default 64); an evicted
+program is released and its material starts counting again. ``bake_after_pixels=0`` bakes on
+the first render; ``baked_programs=0`` never bakes. Images are never cached here (that is the
+render service's optional image cache).
+"""
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,8 +66,28 @@ class GGXParams:
     ks: tuple[float, float, float] = (0.04, 0.04, 0.04)
 
 
+BAKED_PROGRAMS = 64
+"""baked (per-material) programs kept, LRU"""
+BAKE_AFTER_PIXELS = 256 * 256
+"""pixels a material draws with the uniform-block program before its baked program is compiled"""
+SEEN_MATERIALS = 4096
+"""materials whose uniform-block pixel count is remembered (LRU)"""
+
+
+def weights_key(packed: bytes, hidden: tuple[int, ...]) -> str:
+    """The program-cache key: SHA-256 of the block sizes and the packed std140 weight bytes."""
+    h = hashlib.sha256(repr(tuple(glsl.block_defines(hidden).values())).encode())
+    h.update(packed)
+    return h.hexdigest()
+
+
 class GLRenderer:
-    def __init__(self, shader_cache_dir: Path | None = None):
+    def __init__(
+        self,
+        shader_cache_dir: Path | None = None,
+        baked_programs: int = BAKED_PROGRAMS,
+        bake_after_pixels: int = BAKE_AFTER_PIXELS,
+    ):
         import moderngl
 
         if shader_cache_dir is not None:
@@ -53,14 +100,21 @@ class GLRenderer:
         self._programs: dict[tuple, tuple] = {}
         self._targets: dict[int, object] = {}
         self._ubo = None
+        self.baked_programs = int(baked_programs)
+        self.bake_after_pixels = int(bake_after_pixels)
+        self._baked: OrderedDict[str, tuple] = OrderedDict()
+        self._uniform_pixels: OrderedDict[str, int] = OrderedDict()
+        self.stats = {"uniform_draws": 0, "baked_draws": 0, "bakes": 0, "evictions": 0}
 
     @property
     def renderer_name(self) -> str:
         return self.info.get("GL_RENDERER", "unknown")
 
-    def _program(self, key: tuple, fragment: str):
+    def _program(self, key: tuple, fragment):
+        """The cached program ``key``; ``fragment``: its source, or a function making it."""
         if key not in self._programs:
-            prog = self.ctx.program(vertex_shader=shaders.vertex(), fragment_shader=fragment)
+            frag = fragment() if callable(fragment) else fragment
+            prog = self.ctx.program(vertex_shader=shaders.vertex(), fragment_shader=frag)
             vao = self.ctx.vertex_array(prog, [(self._quad, "2f", "pos")])
             self._programs[key] = (prog, vao)
         return self._programs[key]
@@ -87,29 +141,92 @@ class GLRenderer:
         img = np.frombuffer(raw, dtype=np.float32).reshape(params.size, params.size, 4)
         return np.ascontiguousarray(img[::-1, :, :3])  # bottom-up GL rows -> row 0 at the top
 
-    def render_nbrdf(self, weights: NetworkWeights, params: RenderParams) -> np.ndarray:
-        """(size, size, 3) float32 linear radiance of the NBRDF sphere."""
-        hidden = weights.hidden
-        prog, vao = self._program(("nbrdf", hidden), shaders.nbrdf_fragment(hidden))
-        self._ubo_write(weights)
-        prog["NBRDFWeights"].binding = 0
+    def render_nbrdf(
+        self, weights: NetworkWeights, params: RenderParams, program: str = "auto"
+    ) -> np.ndarray:
+        """(size, size, 3) float32 linear radiance of the NBRDF sphere. ``program``: "auto" (the
+        cache policy of the module docstring), "uniform" or "baked" (force one; "baked"
+        compiles the material's program if it is not cached)."""
+        packed = glsl.pack_ubo(weights)
+        key = weights_key(packed, weights.hidden)
+        if program == "auto":
+            program = self._choose(key, params.size * params.size)
+        elif program not in ("uniform", "baked"):
+            raise ValueError(f"program must be auto, uniform or baked, got {program!r}")
+        if program == "baked":
+            prog, vao = self._baked_program(key, weights, packed)
+            self.stats["baked_draws"] += 1
+        else:
+            hidden = weights.hidden
+            prog, vao = self._program(("nbrdf", hidden), lambda: shaders.nbrdf_fragment(hidden))
+            self._ubo_write(packed)
+            prog["NBRDFWeights"].binding = 0
+            self.stats["uniform_draws"] += 1
         if "anisotropic" in prog:
             prog["anisotropic"].value = bool(weights.anisotropic)
         return self._draw(prog, vao, params)
 
-    def evaluate_pairs(self, weights: NetworkWeights, wi: np.ndarray, wo: np.ndarray) -> np.ndarray:
+    def _choose(self, key: str, pixels: int) -> str:
+        """The cache policy: "baked" when the material's program is cached or it has drawn
+        ``bake_after_pixels`` with the uniform block, else "uniform" (and count the pixels)."""
+        if key in self._baked:
+            return "baked"
+        drawn = self._uniform_pixels.pop(key, 0)
+        if self.baked_programs > 0 and drawn >= self.bake_after_pixels:
+            return "baked"
+        self._uniform_pixels[key] = drawn + pixels  # re-inserted last: LRU order
+        while len(self._uniform_pixels) > SEEN_MATERIALS:
+            self._uniform_pixels.popitem(last=False)
+        return "uniform"
+
+    def _baked_program(self, key: str, weights: NetworkWeights, packed: bytes):
+        if key in self._baked:
+            self._baked.move_to_end(key)
+            return self._baked[key]
+        frag = shaders.nbrdf_fragment(weights.hidden, baked=packed)
+        prog = self.ctx.program(vertex_shader=shaders.vertex(), fragment_shader=frag)
+        vao = self.ctx.vertex_array(prog, [(self._quad, "2f", "pos")])
+        self._baked[key] = (prog, vao)
+        self.stats["bakes"] += 1
+        while len(self._baked) > max(self.baked_programs, 1):
+            _, (old_prog, old_vao) = self._baked.popitem(last=False)
+            old_vao.release()
+            old_prog.release()
+            self.stats["evictions"] += 1
+        return prog, vao
+
+    def program_cache(self) -> dict:
+        """Policy, sizes and counters of the program cache (for /api/health)."""
+        return {
+            "baked_programs": len(self._baked),
+            "capacity": self.baked_programs,
+            "bake_after_pixels": self.bake_after_pixels,
+            **self.stats,
+        }
+
+    def evaluate_pairs(
+        self, weights: NetworkWeights, wi: np.ndarray, wo: np.ndarray, baked: bool = False
+    ) -> np.ndarray:
         """(N, 3) wi, wo local frame -> (N, 3) float32 f_r computed by the shared GLSL, one
-        fragment per pair (N <= the largest texture width)."""
+        fragment per pair (N <= the largest texture width); ``baked``: with the weights baked
+        into a one-off program (released after) instead of the uniform block."""
         n = len(wi)
-        prog, vao = self._program(("pairs", weights.hidden), shaders.pairs_fragment(weights.hidden))
+        hidden = weights.hidden
+        if baked:
+            frag = shaders.pairs_fragment(hidden, baked=glsl.pack_ubo(weights))
+            prog = self.ctx.program(vertex_shader=shaders.vertex(), fragment_shader=frag)
+            vao = self.ctx.vertex_array(prog, [(self._quad, "2f", "pos")])
+        else:
+            prog, vao = self._program(("pairs", hidden), lambda: shaders.pairs_fragment(hidden))
         dirs = np.stack([wi, wo]).astype("f4")  # (2, N, 3): texture rows
         tex = self.ctx.texture((n, 2), 3, dirs.tobytes(), dtype="f4")
         tex.filter = (self.mgl.NEAREST, self.mgl.NEAREST)
         out = self.ctx.texture((n, 1), 4, dtype="f4")
         fbo = self.ctx.framebuffer(color_attachments=[out])
         try:
-            self._ubo_write(weights)
-            prog["NBRDFWeights"].binding = 0
+            if not baked:
+                self._ubo_write(glsl.pack_ubo(weights))
+                prog["NBRDFWeights"].binding = 0
             tex.use(0)
             prog["dirs"].value = 0
             prog["anisotropic"].value = bool(weights.anisotropic)
@@ -117,12 +234,11 @@ class GLRenderer:
             vao.render(self.mgl.TRIANGLE_STRIP)
             res = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
         finally:
-            for obj in (fbo, out, tex):
+            for obj in (fbo, out, tex, *((vao, prog) if baked else ())):
                 obj.release()
         return res.reshape(n, 4)[:, :3].copy()
 
-    def _ubo_write(self, weights: NetworkWeights) -> None:
-        data = glsl.pack_ubo(weights)
+    def _ubo_write(self, data: bytes) -> None:
         if self._ubo is None or self._ubo.size != len(data):
             if self._ubo is not None:
                 self._ubo.release()

@@ -1,6 +1,8 @@
 """The render service: owns the one GL context on one dedicated thread (GL contexts are not
-thread-safe, so every GL call is serialised through that thread), an LRU cache of images keyed
-by a SHA-256 of the weights and the render parameters, and PNG / npy encoding."""
+thread-safe, so every GL call is serialised through that thread), an optional LRU cache of
+images keyed by a SHA-256 of the weights and the render parameters (``NBRDF_RENDER_CACHE``),
+and PNG / npy encoding. The renderer's own cache holds compiled programs, never images (its
+bake policy: ``server.render.gl``)."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from server.render.gl import GGXParams, GLRenderer, RenderParams
+from server.render.gl import BAKE_AFTER_PIXELS, BAKED_PROGRAMS, GGXParams, GLRenderer, RenderParams
 from server.services.errors import Unavailable
 from training.weights import NetworkWeights
 
@@ -48,14 +50,21 @@ def cache_key(kind: str, payload: bytes, params: RenderParams) -> str:
 
 class RenderService:
     def __init__(
-        self, cache_items: int = 256, shader_cache_dir: Path | None = None, enabled: bool = True
+        self,
+        cache_items: int = 256,
+        shader_cache_dir: Path | None = None,
+        enabled: bool = True,
+        baked_programs: int = BAKED_PROGRAMS,
+        bake_after_pixels: int = BAKE_AFTER_PIXELS,
     ):
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nbrdf-gl")
         self.error: str | None = None if enabled else "disabled by NBRDF_GL=false"
         self.renderer: GLRenderer | None = None
         if enabled:
             try:
-                self.renderer = self._pool.submit(GLRenderer, shader_cache_dir).result()
+                self.renderer = self._pool.submit(
+                    GLRenderer, shader_cache_dir, baked_programs, bake_after_pixels
+                ).result()
             except Exception as e:  # no EGL / driver: the API still works, renders answer 503
                 self.error = f"{type(e).__name__}: {e}"
         self.cache_items = cache_items
@@ -101,9 +110,16 @@ class RenderService:
                     self._cache.popitem(last=False)
         return img
 
-    def renderer_call(self, weights: NetworkWeights, params: RenderParams) -> np.ndarray:
-        """Uncached NBRDF render on the GL thread (benchmarks, tests)."""
-        return self._run(self.renderer.render_nbrdf, weights, params)
+    def renderer_call(
+        self, weights: NetworkWeights, params: RenderParams, program: str = "auto"
+    ) -> np.ndarray:
+        """Uncached NBRDF render on the GL thread (benchmarks, tests); ``program`` as in
+        ``GLRenderer.render_nbrdf``."""
+        return self._run(self.renderer.render_nbrdf, weights, params, program)
+
+    def program_cache(self) -> dict | None:
+        """The renderer's program-cache counters (None without a GL context)."""
+        return self.renderer.program_cache() if self.renderer is not None else None
 
     def nbrdf(self, weights: NetworkWeights, params: RenderParams) -> np.ndarray:
         """(size, size, 3) float32 linear radiance; cached by weights and parameters."""

@@ -79,13 +79,23 @@ void main() {
 """
 
 
-def pairs_fragment(hidden: tuple[int, ...]) -> str:
+def _mlp(hidden: tuple[int, ...], baked: bytes | None) -> str:
+    """The shared forward pass; with ``baked`` (packed weights, ``glsl.pack_ubo``) its uniform
+    block turned into constants by ``glsl.bake_weights``."""
+    mlp = glsl.mlp_source()
+    if baked is not None:
+        mlp = glsl.bake_weights(mlp, baked, glsl.block_defines(hidden))
+    return glsl.header("gl330", hidden) + mlp
+
+
+def pairs_fragment(hidden: tuple[int, ...], baked: bytes | None = None) -> str:
     """One fragment per (wi, wo) pair: f_r from the shared GLSL (golden-vector checks)."""
-    return glsl.header("gl330", hidden) + glsl.mlp_source() + PAIRS_MAIN
+    return _mlp(hidden, baked) + PAIRS_MAIN
 
 
-def nbrdf_fragment(hidden: tuple[int, ...]) -> str:
-    return glsl.header("gl330", hidden) + glsl.mlp_source() + NBRDF_MATERIAL + SPHERE_MAIN
+def nbrdf_fragment(hidden: tuple[int, ...], baked: bytes | None = None) -> str:
+    """The NBRDF sphere (uniform block, or ``baked`` weights: see ``_mlp``)."""
+    return _mlp(hidden, baked) + NBRDF_MATERIAL + SPHERE_MAIN
 
 
 def ggx_fragment() -> str:

@@ -156,3 +156,98 @@ def test_server_gl_context_reproduces_the_golden_vectors(client):
     ref = np.array([c["fr"] for c in doc["cases"]])
     np.testing.assert_allclose(fr, ref, rtol=2e-4, atol=2e-5)
     assert (ref > 0).sum() > 100  # mostly lit pairs, not a trivially zero comparison
+
+
+@pytest.mark.parametrize("name,size,theta,phi,ex", GOLDEN)
+def test_baked_program_equals_uniform_block_and_torch(client, settings, name, size, theta, phi, ex):
+    """The weights baked into the program as constants (``glsl.bake_weights``) draw the image of
+    the uniform-block program within float32 rounding, and both match the torch reference."""
+    from server.render.gl import RenderParams
+
+    renders = client.app.state.renders
+    w = client.app.state.catalog.weights(name)
+    p = RenderParams(size=size, light_theta=theta, light_phi=phi, exposure=ex)
+    uniform = renders.renderer_call(w, p, "uniform")
+    baked = renders.renderer_call(w, p, "baked")
+    np.testing.assert_allclose(baked, uniform, rtol=1e-5, atol=1e-6)
+    ref = torch_reference(w.flat(), size, theta, phi, ex)
+    np.testing.assert_allclose(baked, ref, rtol=2e-4, atol=1e-5)
+
+
+def test_baked_program_reproduces_the_golden_vectors(client):
+    from training import golden
+
+    doc = golden.load()
+    w = nbrdf_json.from_document(doc["nbrdf"])
+    wi = np.array([c["wi"] for c in doc["cases"]], dtype=np.float32)
+    wo = np.array([c["wo"] for c in doc["cases"]], dtype=np.float32)
+    renders = client.app.state.renders
+    fr = renders._run(renders.renderer.evaluate_pairs, w, wi, wo, True)
+    ref = np.array([c["fr"] for c in doc["cases"]])
+    np.testing.assert_allclose(fr, ref, rtol=2e-4, atol=2e-5)
+
+
+@pytest.fixture
+def small_program_cache():
+    """A render service of its own (own GL thread and context): 2 baked programs, bake after
+    2048 pixels (two 32 px renders), no image cache."""
+    from server.render.service import RenderService
+
+    svc = RenderService(cache_items=0, baked_programs=2, bake_after_pixels=2048)
+    if not svc.available:
+        pytest.skip(f"no GL context: {svc.error}")
+    yield svc
+    assert svc._run(svc.renderer.check) == "GL_NO_ERROR"
+    svc.close()
+
+
+def test_program_cache_policy_and_eviction(client, small_program_cache):
+    from server.render.gl import RenderParams
+
+    svc = small_program_cache
+    gl = svc.renderer
+    cat = client.app.state.catalog
+    a, b, c = (cat.weights(n) for n in ("chrome", "blue-acrylic", "nickel"))
+    p = RenderParams(size=32)
+
+    def counts() -> tuple[int, int, int]:
+        return gl.stats["uniform_draws"], gl.stats["baked_draws"], gl.stats["bakes"]
+
+    first = svc.nbrdf(a, p)
+    assert counts() == (1, 0, 0)  # first render: the uniform block, no compile
+    svc.nbrdf(a, p)
+    assert counts() == (2, 0, 0)  # 1024 of the 2048 pixels drawn so far
+    baked = svc.nbrdf(a, p)
+    assert counts() == (2, 1, 1)  # 2048 pixels drawn: this render compiles the baked program
+    np.testing.assert_allclose(baked, first, rtol=1e-5, atol=1e-6)
+    svc.nbrdf(a, RenderParams(size=32, light_theta=10))
+    assert counts() == (2, 2, 1)  # cached program, any light
+    prog_a = gl._baked[next(iter(gl._baked))][0]
+    for w in (b, c):  # bake b, then c: a (least recently used) is evicted and released
+        svc.renderer_call(w, p, "baked")
+    assert gl.stats["evictions"] == 1 and len(gl._baked) == 2
+    assert type(prog_a.mglo).__name__ == "InvalidObject"  # released
+    svc.nbrdf(a, p)  # evicted: counts its pixels again from zero, on the uniform block
+    assert gl.stats["uniform_draws"] == 3
+    info = svc.program_cache()
+    assert info["baked_programs"] == 2 and info["capacity"] == 2
+    assert info["bake_after_pixels"] == 2048 and svc.hits == 0  # no image cache
+
+
+def test_one_off_materials_never_compile(client, small_program_cache):
+    """A slider drag: a new material per render is drawn with the uniform block, no compile."""
+    from server.render.gl import RenderParams
+
+    svc = small_program_cache
+    w = client.app.state.catalog.weights("gold-metallic-paint")
+    flat = w.flat()
+    for k in range(6):
+        wk = type(w).from_flat(flat * np.float32(1 + 0.01 * k), hidden=w.hidden)
+        svc.nbrdf(wk, RenderParams(size=64))
+    assert svc.renderer.stats["bakes"] == 0 and svc.renderer.stats["uniform_draws"] == 6
+
+
+def test_health_reports_the_program_cache(client):
+    info = client.get("/api/health").json()["render_programs"]
+    assert info["capacity"] == 64 and info["bake_after_pixels"] == 256 * 256
+    assert {"uniform_draws", "baked_draws", "bakes", "evictions"} <= info.keys()

@@ -56,4 +56,5 @@ def health(request: Request) -> dict:
             "hits": renders.hits,
             "misses": renders.misses,
         },
+        "render_programs": renders.program_cache(),
     }

@@ -106,6 +106,8 @@ class Bundle:
 
     def __post_init__(self) -> None:
         self._by_name = {m.name: m for m in self.materials}
+        # (the latent_cov it was computed from, its regularised pseudo-inverse): see mahalanobis
+        self._precision: tuple[np.ndarray, np.ndarray] | None = None
 
     def names(self) -> list[str]:
         return [m.name for m in self.materials]
@@ -168,14 +170,18 @@ class Bundle:
         return self.latent_mean.copy(), self.latent_cov.copy()
 
     def mahalanobis(self, latents: np.ndarray) -> np.ndarray:
-        """(K, 32) -> (K,) Mahalanobis distance to the training distribution."""
-        return mahalanobis_distance(self._latents(latents), *self.latent_distribution())
+        """(K, 32) -> (K,) Mahalanobis distance to the training distribution (the precision
+        matrix is computed once per ``latent_cov``)."""
+        mean, cov = self.latent_distribution()
+        if self._precision is None or self._precision[0] is not self.latent_cov:
+            self._precision = (self.latent_cov, latent_precision(cov))
+        return mahalanobis_distance(self._latents(latents), mean, precision=self._precision[1])
 
     def flags(self, latents: np.ndarray, clamp: bool = False) -> list[dict]:
         """Per latent: {'out_of_distribution', 'mahalanobis', 'non_physical', 'nan',
         'negative', 'max_albedo', 'albedo_over_1', 'clamped'} and, with ``clamp=True``,
         'latent' (the clamped latent, a list) -- see ``clamp_latents``."""
-        from training.autoencoder.albedo import physical_check
+        from training.energy import physical_check
 
         z = self._latents(latents)
         maha = self.mahalanobis(z)
@@ -194,11 +200,22 @@ class Bundle:
         return out
 
 
-def mahalanobis_distance(latents: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
-    """(K, d) -> (K,) Mahalanobis distance, covariance regularised by 1e-6 of its mean
-    variance (the same as ``training.autoencoder.refine.whitening``)."""
+def latent_precision(cov: np.ndarray) -> np.ndarray:
+    """Pseudo-inverse of the covariance regularised by 1e-6 of its mean variance."""
     cov = np.asarray(cov, np.float64)
-    prec = np.linalg.pinv(cov + 1e-6 * np.eye(len(cov)) * np.trace(cov) / len(cov))
+    return np.linalg.pinv(cov + 1e-6 * np.eye(len(cov)) * np.trace(cov) / len(cov))
+
+
+def mahalanobis_distance(
+    latents: np.ndarray,
+    mean: np.ndarray,
+    cov: np.ndarray | None = None,
+    precision: np.ndarray | None = None,
+) -> np.ndarray:
+    """(K, d) -> (K,) Mahalanobis distance, covariance regularised by 1e-6 of its mean
+    variance (the same as ``training.autoencoder.refine.whitening``); ``precision``:
+    ``latent_precision(cov)`` already computed (then ``cov`` is not needed)."""
+    prec = latent_precision(cov) if precision is None else precision
     d = np.asarray(latents, np.float64) - np.asarray(mean, np.float64)
     return np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", d, prec, d), 0.0))
 
@@ -207,7 +224,7 @@ def clamp_latents(bundle: Bundle, latents: np.ndarray, steps: int = 12) -> tuple
     """Make latents safe to decode: pull each one towards the training mean, first onto the
     Mahalanobis ball of radius ``bundle.ood_threshold``, then (bisection on the segment to the mean)
     until the decoded material is physical. Returns ((K, 32) latents, per-latent changed)."""
-    from training.autoencoder.albedo import physical_check
+    from training.energy import physical_check
 
     z = bundle._latents(latents).astype(np.float64)
     mean, _ = bundle.latent_distribution()

@@ -57,9 +57,31 @@ def _load_library(settings: Settings):
     return lib if len(lib) else None
 
 
+def _limit_compute_threads(n: int):
+    """torch intra-op and BLAS threads -> n while the app runs (Settings.compute_threads);
+    returns the function that restores the previous counts (tests run many apps in one
+    process)."""
+    if n <= 0:
+        return lambda: None
+    import scipy.linalg  # noqa: F401 - load scipy's own OpenBLAS now, so that it is limited too
+    import torch
+    from threadpoolctl import threadpool_limits
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    blas = threadpool_limits(n, user_api="blas")
+
+    def restore() -> None:
+        torch.set_num_threads(before)
+        blas.restore_original_limits()
+
+    return restore
+
+
 @asynccontextmanager
 async def lifespan(app: FastAPI):
     settings: Settings = app.state.settings
+    restore_threads = _limit_compute_threads(settings.compute_threads)
     bundle = load_bundle_state(settings.bundle_dir)
     store = SavedStore(settings.database_path)
     catalog = Catalog(_load_library(settings), bundle, store)
@@ -89,6 +111,7 @@ async def lifespan(app: FastAPI):
     finally:
         renders.close()
         store.close()
+        restore_threads()
         log.info('{"event": "shutdown", "database": "closed"}')
 
 

@@ -167,7 +167,8 @@ def section(table: dict, costs_doc, gl_doc, res: Path) -> str:
     agg = aggregate(table, costs)
     lines += [
         "",
-        "Accuracy at 256 px (median over materials, worse of directional and "
+        "Accuracy at 256 px (median over the library materials of the table: "
+        f"{n_teach} against their teacher, {n_rgl} against RGL data; worse of directional and "
         "environment lighting):",
         "",
         "| candidate | 1 - SSIM vs teacher | MAE vs teacher | 1 - SSIM vs RGL data | "

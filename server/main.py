@@ -57,31 +57,24 @@ def _load_library(settings: Settings):
     return lib if len(lib) else None
 
 
-def _limit_compute_threads(n: int):
-    """torch intra-op and BLAS threads -> n while the app runs (Settings.compute_threads);
-    returns the function that restores the previous counts (tests run many apps in one
-    process)."""
+def _limit_torch_threads(n: int):
+    """torch intra-op threads -> n while the app runs (Settings.torch_threads); returns the
+    function that restores the previous count (tests run many apps in one process). BLAS is
+    left alone: the energy check keeps its products under OpenBLAS's threading threshold
+    (``training.energy.ROWS_PER_PRODUCT``)."""
     if n <= 0:
         return lambda: None
-    import scipy.linalg  # noqa: F401 - load scipy's own OpenBLAS now, so that it is limited too
     import torch
-    from threadpoolctl import threadpool_limits
 
     before = torch.get_num_threads()
     torch.set_num_threads(n)
-    blas = threadpool_limits(n, user_api="blas")
-
-    def restore() -> None:
-        torch.set_num_threads(before)
-        blas.restore_original_limits()
-
-    return restore
+    return lambda: torch.set_num_threads(before)
 
 
 @asynccontextmanager
 async def lifespan(app: FastAPI):
     settings: Settings = app.state.settings
-    restore_threads = _limit_compute_threads(settings.compute_threads)
+    restore_threads = _limit_torch_threads(settings.torch_threads)
     bundle = load_bundle_state(settings.bundle_dir)
     store = SavedStore(settings.database_path)
     catalog = Catalog(_load_library(settings), bundle, store)

@@ -51,12 +51,11 @@ class Settings(BaseSettings):
     """most materials one generate / interpolate request may produce"""
     gl: bool = True
     """create the headless EGL context (False: render endpoints answer 503)"""
-    compute_threads: int = Field(1, ge=0)
-    """torch intra-op and BLAS (OpenBLAS, via threadpoolctl) threads while the app runs (0: the
-    libraries' defaults). Requests are small (one latent) and run concurrently on the server's
-    own threads; with 2 threads per call, torch's OpenMP team and OpenBLAS's threads spun
-    against each other here (2 shared cores): a 0.05 ms decode took about 8 ms, a 0.7 ms energy
-    check up to 15 ms"""
+    torch_threads: int = Field(1, ge=0)
+    """torch intra-op threads while the app runs (0: torch's default). Requests are small (one
+    latent) and run concurrently on the server's own threads; with torch's 2 threads per call
+    its OpenMP team spun against everything else here (2 shared cores): a 0.05 ms decode took
+    about 8 ms in process"""
 
     @property
     def database_path(self) -> Path:

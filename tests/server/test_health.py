@@ -56,30 +56,32 @@ def test_chunked_body_over_limit_is_413(client):
     assert "larger than" in r.json()["detail"]
 
 
-def test_compute_threads_are_limited_while_the_app_runs(settings, tmp_path):
-    """Settings.compute_threads: torch and BLAS use 1 thread in the threads that serve requests
-    while an app runs, and their previous counts come back at shutdown."""
+def test_torch_threads_are_limited_while_the_app_runs(settings, tmp_path):
+    """Settings.torch_threads: torch uses 1 thread in the threads that serve requests while an
+    app runs, and its previous count comes back at shutdown."""
     import threading
 
     import torch
     from fastapi.testclient import TestClient
-    from threadpoolctl import threadpool_info
 
     from server.main import create_app
 
-    def counts() -> tuple[int, list[int]]:
+    def torch_threads() -> int:
         # torch's count is per OpenMP thread, read at a thread's first use: ask a new thread
         out = []
         t = threading.Thread(target=lambda: out.append(torch.get_num_threads()))
         t.start()
         t.join()
-        return out[0], [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+        return out[0]
 
-    before = counts()
+    orig = torch_threads()
     own = settings.model_copy(
-        update={"gl": False, "compute_threads": 1, "db_path": tmp_path / "saved.sqlite3"}
+        update={"gl": False, "torch_threads": 1, "db_path": tmp_path / "saved.sqlite3"}
     )
-    with TestClient(create_app(own)):
-        torch_threads, blas = counts()
-        assert torch_threads == 1 and set(blas) == {1}
-    assert counts() == before
+    torch.set_num_threads(2)
+    try:
+        with TestClient(create_app(own)):
+            assert torch_threads() == 1
+        assert torch_threads() == 2
+    finally:
+        torch.set_num_threads(orig)

@@ -105,10 +105,17 @@ def quadrature(
     return x, w
 
 
+ROWS_PER_PRODUCT = 512
+"""directions per matrix product: 512 x 21 x 21 stays under OpenBLAS's threading threshold (256k
+multiply-adds), so every product runs on the calling thread; with OpenBLAS's 2 threads the check
+took up to 15 ms instead of 0.7 ms on the shared 2-core machine (its threads spinning against
+torch's OpenMP team and other processes)"""
+
+
 def forward(flat: np.ndarray, x: np.ndarray, hidden: tuple[int, ...] = (21, 21)) -> np.ndarray:
     """(K, P) flat weights (documented order), x (M, 6) -> (K, M, 3) float32 f_r = max(exp(y) -
-    1, 0) of each network (ReLU hidden layers), in numpy (one 2-D BLAS product per layer and
-    material: numpy's stacked matmul does not use BLAS and is about 40x slower here)."""
+    1, 0) of each network (ReLU hidden layers), in numpy: 2-D products per material and per
+    ``ROWS_PER_PRODUCT`` directions (numpy's stacked matmul does not use BLAS)."""
     flat = np.atleast_2d(np.asarray(flat, dtype=np.float32))
     widths = (6, *hidden, 3)
     n = sum(a * b + b for a, b in zip(widths[:-1], widths[1:]))
@@ -117,17 +124,20 @@ def forward(flat: np.ndarray, x: np.ndarray, hidden: tuple[int, ...] = (21, 21))
     x = np.ascontiguousarray(x, dtype=np.float32)
     out = np.empty((len(flat), len(x), widths[-1]), dtype=np.float32)
     for k, f in enumerate(flat):
-        y, pos = x, 0
-        for j, (n_in, n_out) in enumerate(zip(widths[:-1], widths[1:])):
+        layers, pos = [], 0
+        for n_in, n_out in zip(widths[:-1], widths[1:]):
             w = f[pos : pos + n_in * n_out].reshape(n_out, n_in)
-            b = f[pos + n_in * n_out : pos + n_in * n_out + n_out]
+            layers.append((w.T, f[pos + n_in * n_out : pos + n_in * n_out + n_out]))
             pos += n_in * n_out + n_out
-            y = y @ w.T
-            y += b
-            if j < len(hidden):
-                np.maximum(y, 0.0, out=y)
-        np.expm1(y, out=y)
-        np.maximum(y, 0.0, out=out[k])
+        for start in range(0, len(x), ROWS_PER_PRODUCT):
+            y = x[start : start + ROWS_PER_PRODUCT]
+            for j, (wt, b) in enumerate(layers):
+                y = y @ wt
+                y += b
+                if j < len(hidden):
+                    np.maximum(y, 0.0, out=y)
+            np.expm1(y, out=y)
+            np.maximum(y, 0.0, out=out[k, start : start + ROWS_PER_PRODUCT])
     return out
 
 

@@ -137,9 +137,9 @@ class GLRenderer:
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         vao.render(self.mgl.TRIANGLE_STRIP)
-        raw = fbo.read(components=4, dtype="f4")
-        img = np.frombuffer(raw, dtype=np.float32).reshape(params.size, params.size, 4)
-        return np.ascontiguousarray(img[::-1, :, :3])  # bottom-up GL rows -> row 0 at the top
+        raw = fbo.read(components=3, dtype="f4")  # RGB: the copy below moves whole rows
+        img = np.frombuffer(raw, dtype=np.float32).reshape(params.size, params.size, 3)
+        return img[::-1].copy()  # bottom-up GL rows -> row 0 at the top (a writable copy)
 
     def render_nbrdf(
         self, weights: NetworkWeights, params: RenderParams, program: str = "auto"

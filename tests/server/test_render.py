@@ -251,3 +251,20 @@ def test_health_reports_the_program_cache(client):
     info = client.get("/api/health").json()["render_programs"]
     assert info["capacity"] == 64 and info["bake_after_pixels"] == 256 * 256
     assert {"uniform_draws", "baked_draws", "bakes", "evictions"} <= info.keys()
+
+
+def test_png_writer_decodes_to_the_display_values():
+    """``encode_png`` (own writer: filter 0, zlib) decodes, with PIL, to exactly
+    ``to_display_u8``; and that equals round(255 clip(L)^(1/2.2)) computed the plain way."""
+    from server.render.service import encode_png, to_display_u8
+
+    rng = np.random.default_rng(1)
+    for shape in ((1, 1, 3), (7, 7, 3), (33, 20, 3), (256, 256, 3)):
+        lin = (rng.random(shape) * 1.3 - 0.1).astype(np.float32)
+        lin.flat[:3] = [np.nan, np.inf, -np.inf]
+        u8 = to_display_u8(lin)
+        plain = np.round(255 * np.clip(np.nan_to_num(lin, nan=0.0, posinf=1.0), 0, 1) ** (1 / 2.2))
+        np.testing.assert_array_equal(u8, plain.astype(np.uint8))
+        png = Image.open(io.BytesIO(encode_png(lin)))
+        assert png.mode == "RGB" and png.size == (shape[1], shape[0])
+        np.testing.assert_array_equal(np.asarray(png), u8)

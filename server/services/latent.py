@@ -49,7 +49,7 @@ class LatentService:
         return self.catalog.require_bundle()
 
     def flags(self, latents: np.ndarray, physical: bool = True) -> list[dict]:
-        """``Bundle.flags`` per latent; ``physical=False`` skips the Monte Carlo energy check
+        """``Bundle.flags`` per latent; ``physical=False`` skips the energy check
         (``non_physical`` is then None) and keeps the Mahalanobis out-of-distribution test."""
         if physical:
             return [_plain(f) for f in self.bundle.flags(latents)]

@@ -24,8 +24,8 @@ router = APIRouter(tags=["latent space"])
 @router.post("/decode")
 def decode(body: DecodeIn, latent: LatentDep, physical_check: bool = True) -> DecodeOut:
     """Latent (32 numbers) -> a .nbrdf.json document and flags (out of distribution,
-    non-physical, clamped). ``physical_check=false`` skips the Monte Carlo energy check (the
-    slow part; ``non_physical`` is then null) for interactive use."""
+    non-physical, clamped). ``physical_check=false`` skips the energy check (directional albedo
+    by a fixed quadrature, ``training.energy``, about 1 ms; ``non_physical`` is then null)."""
     z = check_latent(latent.bundle, body.latent)[None]
     w = latent.decode(z)[0]
     flags = latent.flags(z, physical=physical_check)[0]

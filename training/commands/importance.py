@@ -50,6 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "of the predicted parameters directly (about 15 min on 2 busy cores, no better on test)",
     )
     tr.add_argument("--no-permutations", action="store_true", help="no RGB-order augmentation")
+    tr.add_argument(
+        "--extra-data",
+        action="store_true",
+        help="also train on the RGL and Nielsen materials' labels (as the autoencoder does); "
+        "their report rows are then training data",
+    )
     tr.add_argument("--data-dir", type=Path, default=None)
     tr.set_defaults(func=cmd_train)
 

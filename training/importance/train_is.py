@@ -174,6 +174,9 @@ def train_command(args) -> int:
     split = load_split()
     train_names = [n for n in split["train"] if n in labels]
     test_names = [n for n in split["test"] if n in labels]
+    extra_train = getattr(args, "extra_data", False)
+    if extra_train:
+        train_names += [n for n in labels if labels[n].get("split") == "extra"]
     if len(train_names) < 10 or not test_names:
         raise ValueError(f"labels cover {len(train_names)} train / {len(test_names)} test names")
     names = train_names + test_names
@@ -200,7 +203,8 @@ def train_command(args) -> int:
     report = {
         "command": "nbrdf train-is"
         + (f" --epochs {args.epochs}" if args.epochs else "")
-        + (f" --loss {args.loss}" if getattr(args, "loss", "mse") != "mse" else ""),
+        + (f" --loss {args.loss}" if getattr(args, "loss", "mse") != "mse" else "")
+        + (" --extra-data" if extra_train else ""),
         "loss": getattr(args, "loss", "mse"),
         "config": cfg.to_dict(),
         "train_seconds": seconds,
@@ -231,6 +235,7 @@ def train_command(args) -> int:
         maha = load_bundle().mahalanobis(z_extra)
         for row, m in zip(ev["materials"], maha):
             row["mahalanobis"] = float(m)
+        ev["trained_on"] = bool(extra_train)
         report["extra"] = ev
     out = Path(args.output or BUNDLE_DIR / "importance_sampling.pt")
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -29,6 +29,25 @@ def test_benchmarks_page_and_lod_form(open_page, server):
     text = p.page.locator("#lod-reason").inner_text()
     assert want["choice"]["candidate"] in text and want["reason"] in text
     assert p.page.locator("#lod-result tbody tr").count() == len(want["candidates"])
+    lib = (listed.get("savings_scenes") or {}).get("library")
+    if lib:
+        rows = p.page.locator("#bench-savings-library tbody tr").count()
+        assert rows == len(lib["settings"])
+        assert str(lib["materials"]) in p.page.locator("#bench-savings-library-title").inner_text()
+    if "aniso-ggx-strong" in ((listed.get("lod_table") or {}).get("materials") or []):
+        # an analytic anisotropic entry (not a catalog material): its candidates and inputs
+        p.page.fill("#lod-material", "aniso-ggx-strong")
+        p.page.fill("#lod-budget", "0.005")
+        p.page.click("#lod-form button")
+        p.page.wait_for_function(
+            "document.querySelector('#lod-reason').textContent.startsWith('aniso-ggx-strong')"
+        )
+        want = httpx.get(
+            server + "/api/materials/aniso-ggx-strong/lod", params={"pixels": 32, "budget": 0.005}
+        ).json()
+        assert want["choice"]["candidate"] in p.page.locator("#lod-reason").inner_text()
+        assert p.page.locator("#lod-result tbody tr").count() == len(want["candidates"])
+        assert "hd6-aniso" in p.page.locator("#lod-result").inner_text()
     p.screenshot("benchmarks")
     p.page.click("#tab-map")
     assert not p.page.locator("#bench-view").is_visible()

@@ -76,15 +76,20 @@ def chart(doc: dict, path: Path, title: str | None = None) -> None:
     axes[0].set_ylabel("scene total / always 675 weights")
     axes[0].legend(fontsize=7)
     axes[0].set_title(title or f"Scene of {doc['materials']} materials", fontsize=9)
-    names = sorted({c for r in rows for c in r["counts"]})
+    from training.lod.candidates import every_candidate
+
+    known = list(every_candidate())
+    names = sorted({c for r in rows for c in r["counts"]}, key=lambda n: known.index(n))
     bottom = [0] * len(rows)
+    cmap = plt.get_cmap("tab20")
     for n in names:
         v = [r["counts"].get(n, 0) for r in rows]
-        axes[1].bar(list(x), v, bottom=bottom, label=n)
+        color = cmap(known.index(n) % 20)  # one colour per candidate in every chart
+        axes[1].bar(list(x), v, bottom=bottom, label=n, color=color)
         bottom = [a + b for a, b in zip(bottom, v)]
     axes[1].set_xticks(list(x), labels, fontsize=7)
     axes[1].set_ylabel("materials")
-    axes[1].legend(fontsize=6, ncol=2)
+    axes[1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     axes[1].set_title("Chosen model per setting (budget: largest 1 - SSIM)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -35,9 +35,9 @@ export function fetchLod(name, pixels, budget, lighting = "all") {
 
 /** The candidates table of a LOD answer. @param {any} lod */
 export function lodTable(lod) {
-  const head = el("tr", {}, ["candidate", "1 − SSIM", "MAE", "GL shading ms", "bytes", "meets budget"].map((h) => el("th", { textContent: h })));
+  const head = el("tr", {}, ["candidate", "input", "1 − SSIM", "MAE", "GL shading ms", "bytes", "meets budget"].map((h) => el("th", { textContent: h })));
   const rows = lod.candidates.map((/** @type {any} */ c) => el("tr", { className: c.candidate === lod.choice.candidate ? "lod-chosen" : "" }, [
-    el("td", { textContent: c.candidate }), el("td", { textContent: fmt(c.ssim_loss) }), el("td", { textContent: fmt(c.mae) }),
+    el("td", { textContent: c.candidate }), el("td", { textContent: c.input ?? "hd6" }), el("td", { textContent: fmt(c.ssim_loss) }), el("td", { textContent: fmt(c.mae) }),
     el("td", { textContent: fmt(c.gl_ms) }), el("td", { textContent: String(c.memory_bytes) }), el("td", { textContent: c.meets_budget ? "yes" : "no" }),
   ]));
   return el("table", { className: "lod-table" }, [el("thead", {}, [head]), el("tbody", {}, rows)]);
@@ -62,6 +62,8 @@ function buildSection() {
     el("div", { id: "lod-result" }),
     el("h3", { textContent: "LOD savings on the sample scene" }),
     el("div", { id: "bench-savings" }),
+    el("h3", { id: "bench-savings-library-title", textContent: "LOD savings on the whole library" }),
+    el("div", { id: "bench-savings-library" }),
     el("h3", { textContent: "Charts" }),
     el("div", { id: "bench-charts", className: "bench-charts" }),
   );
@@ -96,18 +98,23 @@ async function loadBenchmarks() {
     el("img", { src: c.url, alt: c.title, loading: "lazy", className: "bench-chart" }), el("figcaption", { textContent: c.title }),
   ]));
   $("bench-charts").replaceChildren(...(charts.length ? charts : [el("p", { className: "muted", textContent: "No charts yet: run `nbrdf bench`." })]));
-  if (b.savings) {
-    const head = el("tr", {}, ["pixels", "budget", "shading time vs 675 weights", "memory vs 675 weights", "choices"].map((h) => el("th", { textContent: h })));
-    const rows = b.savings.map((/** @type {any} */ r) => el("tr", {}, [
-      el("td", { textContent: String(r.pixels) }), el("td", { textContent: String(r.budget) }),
-      el("td", { textContent: r.gl_ratio == null ? "–" : `${(100 * r.gl_ratio).toFixed(1)} %` }),
-      el("td", { textContent: `${(100 * r.memory_ratio).toFixed(1)} %` }),
-      el("td", { textContent: Object.entries(r.counts).map(([k, v]) => `${k} ${v}`).join(", ") }),
-    ]));
-    $("bench-savings").replaceChildren(el("table", { className: "lod-table" }, [el("thead", {}, [head]), el("tbody", {}, rows)]));
-  } else {
-    $("bench-savings").replaceChildren(el("p", { className: "muted", textContent: "Not computed yet: run `nbrdf bench`." }));
-  }
+  const none = () => el("p", { className: "muted", textContent: "Not computed yet: run `nbrdf bench`." });
+  $("bench-savings").replaceChildren(b.savings ? savingsTable(b.savings) : none());
+  const lib = b.savings_scenes?.library;
+  $("bench-savings-library-title").textContent = lib ? `LOD savings on the whole library (${lib.materials} materials)` : "LOD savings on the whole library";
+  $("bench-savings-library").replaceChildren(lib ? savingsTable(lib.settings) : none());
+}
+
+/** The savings table of one scene. @param {any[]} settings */
+function savingsTable(settings) {
+  const head = el("tr", {}, ["pixels", "budget", "shading time vs 675 weights", "memory vs 675 weights", "choices"].map((h) => el("th", { textContent: h })));
+  const rows = settings.map((/** @type {any} */ r) => el("tr", {}, [
+    el("td", { textContent: String(r.pixels) }), el("td", { textContent: String(r.budget) }),
+    el("td", { textContent: r.gl_ratio == null ? "–" : `${(100 * r.gl_ratio).toFixed(1)} %` }),
+    el("td", { textContent: `${(100 * r.memory_ratio).toFixed(1)} %` }),
+    el("td", { textContent: Object.entries(r.counts).map(([k, v]) => `${k} ${v}`).join(", ") }),
+  ]));
+  return el("table", { className: "lod-table" }, [el("thead", {}, [head]), el("tbody", {}, rows)]);
 }
 
 const CSS = `

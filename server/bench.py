@@ -1,15 +1,23 @@
 """``nbrdf bench-server`` (or ``python -m server.bench``): server benchmarks against a real
 uvicorn on 127.0.0.1, written to ``benchmarks/results/server_bench.json`` + ``.png``.
 
-Scenarios (render cache OFF in the server under test):
-  decode      one client, sequential POST /api/decode, with and without the Monte Carlo
-              energy check of the flags (goal p50 <= 5 ms)
-  render256   8 concurrent clients, GET /api/render size 256, random material and light
-              (goal p50 <= 30 ms, p99 <= 100 ms)
-  mixed       8 concurrent clients for ``--duration`` s: materials, weights, 64 px thumbnails,
-              decode, embedding (the load test: p50/p99 per route, errors)
-  ratio       in process, the same moderngl pipeline: 256 px NBRDF vs analytic GGX sphere,
-              median wall time including read-back (goal <= 1.35, the paper's Mitsuba ratio)
+Scenarios (render cache OFF in the server under test: no image is ever reused):
+  decode       one client, sequential POST /api/decode, with and without the energy check of
+               the flags (goal p50 <= 5 ms)
+  render256    8 concurrent clients, GET /api/render size 256, random light, a random material
+               of a working set of ``--warm-materials`` (16) library materials that were each
+               rendered twice before (so their baked programs are cached: the warm path of
+               ``server.render.gl``; goal p50 <= 30 ms, p99 <= 100 ms)
+  render256_cold  the same clients, POST /api/render size 256 with a NEW latent per request
+               (a slider drag: decode + the uniform-block program, never a compile)
+  mixed        8 concurrent clients for ``--duration`` s: materials, weights, 64 px thumbnails,
+               decode, embedding (the load test: p50/p99 per route, errors)
+  ratio, ratio_cold  in process, the same moderngl pipeline: 256 px NBRDF (baked program /
+               uniform-block program) vs analytic GGX sphere, median wall time including
+               read-back (goal <= 1.35, the paper's Mitsuba ratio)
+  ratio_http   one client, GET /api/render 256 PNG of warm materials vs GGX (whole request)
+The server's /api/health ``render_programs`` counters are recorded around both render scenarios
+(``programs``), e.g. to show that the cold one compiled nothing.
 """
 
 from __future__ import annotations
@@ -128,11 +136,15 @@ def load(url: str, make_request, clients: int, duration: float, max_requests: in
 
 def http_ratio(url: str, names: list[str], repeats: int) -> dict:
     """Median wall time of one GET /api/render (256 px PNG, cache off) for an NBRDF and for the
-    analytic GGX, one client, interleaved: the whole request (HTTP, render, PNG)."""
+    analytic GGX, one client, interleaved: the whole request (HTTP, render, PNG). The materials
+    are rendered twice first (warm: their baked programs cached)."""
     import httpx
 
     nb, gg = [], []
     with httpx.Client(base_url=url, timeout=60) as c:
+        for n in names:
+            for _ in range(2):
+                c.get(f"/api/render?material={n}&size=256").raise_for_status()
         for i in range(repeats):
             for out, q in ((nb, f"material={names[i % len(names)]}"),
                            (gg, f"analytic=ggx:alpha={0.05 + 0.01 * (i % 10):.2f}")):  # fmt: skip
@@ -145,7 +157,8 @@ def http_ratio(url: str, names: list[str], repeats: int) -> dict:
 
 
 def gl_ratio(names: list[str], size: int, repeats: int) -> dict:
-    """Median NBRDF and GGX render times (ms) in the same pipeline, interleaved."""
+    """Median NBRDF and GGX render times (ms) in the same pipeline, interleaved: the NBRDF with
+    its baked program (compiled before timing) and with the uniform-block program."""
     from server.render.gl import GGXParams, RenderParams
     from server.render.service import RenderService
     from training.library import Library
@@ -154,22 +167,30 @@ def gl_ratio(names: list[str], size: int, repeats: int) -> dict:
     lib = Library()
     weights = [lib.load(n) for n in names]
     p = RenderParams(size=size)
-    nb, gg = [], []
-    svc.renderer_call(weights[0], p)  # compile both programs first
+    for w in weights:  # compile every program first
+        svc.renderer_call(w, p, "baked")
+    svc.renderer_call(weights[0], p, "uniform")
     svc._run(svc.renderer.render_ggx, GGXParams(), p)
+    times: dict[str, list[float]] = {"baked": [], "uniform": [], "ggx": []}
     for i in range(repeats):
-        t0 = time.perf_counter()
-        svc.renderer_call(weights[i % len(weights)], p)
-        nb.append((time.perf_counter() - t0) * 1000)
-        t0 = time.perf_counter()
-        svc._run(svc.renderer.render_ggx, GGXParams(alpha=0.05 + 0.01 * (i % 10)), p)
-        gg.append((time.perf_counter() - t0) * 1000)
+        w = weights[i % len(weights)]
+        for key in ("baked", "uniform", "ggx"):
+            t0 = time.perf_counter()
+            if key == "ggx":
+                svc._run(svc.renderer.render_ggx, GGXParams(alpha=0.05 + 0.01 * (i % 10)), p)
+            else:
+                svc.renderer_call(w, p, key)
+            times[key].append((time.perf_counter() - t0) * 1000)
     renderer = svc.renderer.renderer_name
     svc.close()
-    n50, g50 = float(np.median(nb)), float(np.median(gg))
-    return {"size": size, "repeats": repeats, "gl_renderer": renderer,
-            "nbrdf_ms_p50": round(n50, 3), "ggx_ms_p50": round(g50, 3),
-            "ratio": round(n50 / g50, 2), "goal": 1.35}  # fmt: skip
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    out = {}
+    for label, key in (("ratio", "baked"), ("ratio_cold", "uniform")):
+        out[label] = {"size": size, "repeats": repeats, "gl_renderer": renderer,
+                      "program": key, "nbrdf_ms_p50": round(med[key], 3),
+                      "ggx_ms_p50": round(med["ggx"], 3),
+                      "ratio": round(med[key] / med["ggx"], 2), "goal": 1.35}  # fmt: skip
+    return out
 
 
 def plot(result: dict, path: Path) -> None:
@@ -178,9 +199,9 @@ def plot(result: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [(f"{s}: {k}", v) for s in ("decode", "render256", "mixed")
+    rows = [(f"{s}: {k}", v) for s in ("decode", "render256", "render256_cold", "mixed")
             for k, v in result.get(s, {}).items() if k != "all" or s == "mixed"]  # fmt: skip
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 0.45 * len(rows) + 2), width_ratios=[3, 1])
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 0.45 * len(rows) + 2), width_ratios=[2.6, 1.4])
     y = np.arange(len(rows))
     ax.barh(y - 0.2, [r[1]["p50_ms"] for r in rows], 0.4, label="p50")
     ax.barh(y + 0.2, [r[1]["p99_ms"] for r in rows], 0.4, label="p99")
@@ -192,12 +213,12 @@ def plot(result: dict, path: Path) -> None:
         ax.text(x, len(rows) - 0.5, lab, rotation=90, fontsize=7, va="top")
     ax.legend()
     ax.set_title(f"server latency, {result['clients']} concurrent clients, cache off")
-    groups = [(k, result[k]) for k in ("ratio", "ratio_http") if k in result]
+    labels = {"ratio": "GL\nbaked", "ratio_cold": "GL\nuniform", "ratio_http": "HTTP+PNG\nwarm"}
+    groups = [(k, result[k]) for k in labels if k in result]
     x = np.arange(len(groups))
     bx.bar(x - 0.2, [g["nbrdf_ms_p50"] for _, g in groups], 0.4, label="NBRDF")
     bx.bar(x + 0.2, [g["ggx_ms_p50"] for _, g in groups], 0.4, label="GGX")
-    bx.set_xticks(x, [f"{'GL only' if k == 'ratio' else 'HTTP+PNG'}\nratio {g['ratio']}"
-                      for k, g in groups])  # fmt: skip
+    bx.set_xticks(x, [f"{labels[k]}\nratio {g['ratio']}" for k, g in groups], fontsize=8)
     bx.set_ylabel("256 px render, median ms")
     bx.set_title("NBRDF / GGX, goal <= 1.35", fontsize=9)
     bx.legend()
@@ -216,13 +237,19 @@ def markdown(result: dict) -> str:
 
     for key, r in result.get("decode", {}).items():
         row(f"`{key}`, 1 client", r, "p50 <= 5")
+    n = result["clients"]
     if "render256" in result:
-        n = result["clients"]
-        row(f"`GET /api/render` 256 px, {n} clients, cache off",
+        row(f"`GET /api/render` 256 px, {n} clients, cache off, warm (baked programs)",
             result["render256"]["GET /api/render 256"], "p50 <= 30, p99 <= 100")  # fmt: skip
+    if "render256_cold" in result:
+        row(f"`POST /api/render` 256 px, new latent per request, {n} clients, cold "
+            "(uniform block)", result["render256_cold"]["POST /api/render 256 new latent"],
+            "p50 <= 30, p99 <= 100")  # fmt: skip
     for key, r in result.get("mixed", {}).items():
         row(f"mixed load, {result['clients']} clients: `{key}`", r, "")
-    for key, label in (("ratio", "GL only"), ("ratio_http", "whole request")):
+    for key, label in (("ratio", "GL only, baked program (warm)"),
+                       ("ratio_cold", "GL only, uniform-block program (cold)"),
+                       ("ratio_http", "whole request, warm")):  # fmt: skip
         if key in result:
             r = result[key]
             rows.append(f"| NBRDF / GGX 256 px render time, {label} | {r['nbrdf_ms_p50']} / "
@@ -257,7 +284,7 @@ def run(args) -> int:
         names = [m["name"] for m in httpx.get(srv.url + "/api/materials").json()["materials"]]
         names = [n for n in names if not n.startswith("bench-")]
         lat = httpx.get(srv.url + "/api/materials/" + names[0]).json()["latent"]
-        steps = tqdm(total=4, desc="bench-server")
+        steps = tqdm(total=5, desc="bench-server")
         if lat is not None:
             zs = [np.array(lat) + 0.05 * i for i in range(16)]
             body = [{"latent": [float(v) for v in z]} for z in zs]
@@ -270,12 +297,34 @@ def run(args) -> int:
                 result["decode"][key] = one[key]
         steps.update()
 
+        def programs() -> dict:
+            return httpx.get(srv.url + "/api/health").json()["render_programs"]
+
+        warm = names[: args.warm_materials]
+        for n in warm:  # first render: uniform block; second: compiles the baked program
+            for _ in range(2):
+                httpx.get(srv.url + f"/api/render?material={n}&size=256", timeout=120)
+        result["warm_materials"] = warm
+
         def render(r):
-            q = f"material={r.choice(names)}&size=256&light_theta={r.uniform(0, 80):.2f}"
+            q = f"material={r.choice(warm)}&size=256&light_theta={r.uniform(0, 80):.2f}"
             return "GET /api/render 256", "GET", f"/api/render?{q}", None
 
-        httpx.get(srv.url + f"/api/render?material={names[0]}&size=256", timeout=120)  # warm
+        before = programs()
         result["render256"] = load(srv.url, render, args.clients, args.render_duration)
+        result["programs"] = {"render256": {"before": before, "after": programs()}}
+        steps.update()
+        if lat is not None:
+
+            def render_cold(r):
+                z = [float(v) + r.gauss(0.0, 0.05) for v in lat]  # a new material every time
+                req = {"latent": z, "size": 256, "light_theta": round(r.uniform(0, 80), 2)}
+                return "POST /api/render 256 new latent", "POST", "/api/render", req
+
+            before = programs()
+            result["render256_cold"] = load(srv.url, render_cold, args.clients,
+                                            args.render_duration)  # fmt: skip
+            result["programs"]["render256_cold"] = {"before": before, "after": programs()}
         steps.update()
 
         def mixed(r):
@@ -297,13 +346,15 @@ def run(args) -> int:
         steps.update()
     finally:
         srv.stop()
-    result["ratio"] = gl_ratio(names[:8], 256, args.ratio_repeats)
+    result.update(gl_ratio(names[:8], 256, args.ratio_repeats))
+    result["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
     steps.update()
     steps.close()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     plot(result, args.out.with_suffix(".png"))
-    keys = ("decode", "render256", "ratio", "ratio_http")
+    keys = ("decode", "render256", "render256_cold", "programs", "ratio", "ratio_cold",
+            "ratio_http")  # fmt: skip
     print(json.dumps({k: result[k] for k in keys if k in result},
                      indent=1))  # fmt: skip
     print(markdown(result))

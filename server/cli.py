@@ -25,7 +25,10 @@ def add_bench_arguments(ap: argparse.ArgumentParser) -> None:
 
     ap.add_argument("--clients", type=int, default=8)
     ap.add_argument("--duration", type=float, default=30.0, help="mixed load test, seconds")
-    ap.add_argument("--render-duration", type=float, default=30.0, help="render256, seconds")
+    ap.add_argument("--render-duration", type=float, default=30.0,
+                    help="render256 and render256_cold, seconds each")  # fmt: skip
+    ap.add_argument("--warm-materials", type=int, default=16,
+                    help="library materials of the warm render256 working set")  # fmt: skip
     ap.add_argument("--decode-requests", type=int, default=300)
     ap.add_argument("--ratio-repeats", type=int, default=40)
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/server_bench.json"))

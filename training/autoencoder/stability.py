@@ -5,8 +5,9 @@ Two probes on a ``training.bundle.Bundle``:
 * extrapolation: z(t) = (1 - t) z_a + t z_b for t in [-0.5, 1.5] between pairs of materials;
 * Gaussian latents: z = mean + s * L e, e ~ N(0, I), L L^T = training covariance, s = 1, 2, 3.
 
-Each decoded material is checked by ``albedo.physical_check`` (NaN/Inf, negative, Monte Carlo
-albedo > 1 at theta_i in {0, 30, 60, 80} deg) and by ``Bundle.flags``' Mahalanobis test; then
+Each decoded material is checked by ``training.energy.physical_check``, the same check as
+``Bundle.flags`` (NaN/Inf, negative, directional albedo > 1 at theta_i in {0, 30, 60, 80} deg by a
+fixed quadrature) and by ``Bundle.flags``' Mahalanobis test; then
 ``training.bundle.clamp_latents`` is applied and the check repeated.
 """
 
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from training.autoencoder.albedo import physical_check
+from training.energy import physical_check
 
 
 def _summary(checks: list[dict], maha: np.ndarray, ood_threshold: float) -> dict:

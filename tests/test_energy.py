@@ -94,17 +94,17 @@ def test_accuracy_on_decoded_materials(bundle):
 
 
 def test_flags_use_the_numpy_check_and_agree_with_the_previous_one(bundle):
-    from training.autoencoder.albedo import physical_check as previous
+    from training.autoencoder.albedo import directional_albedo as previous
 
     z = np.stack([m.latent for m in bundle.materials[:8]])
     flat = bundle.decode(z)
     flags = bundle.flags(z)
     new = energy.physical_check(flat)
-    old = previous(flat)
-    for f, n, o in zip(flags, new, old):
+    old_max = previous(flat, energy.ALBEDO_THETAS_DEG).max(axis=(1, 2))
+    for f, n, o in zip(flags, new, old_max):
         assert f["max_albedo"] == n["max_albedo"]
-        assert f["non_physical"] == n["non_physical"] == o["non_physical"]
-        assert abs(n["max_albedo"] - o["max_albedo"]) < 0.03
+        assert f["non_physical"] == n["non_physical"] == bool(o > 1 + energy.ALBEDO_TOLERANCE)
+        assert abs(n["max_albedo"] - o) < 0.03
 
 
 def test_physical_check_flags_nan_and_energy_gain():

@@ -1,10 +1,11 @@
-"""Monte Carlo directional albedo of K flat NBRDFs and the physical-plausibility check.
+"""Monte Carlo directional albedo of K flat NBRDFs (torch), the first energy estimate.
 
 Directional albedo a(wi) = integral over the upper hemisphere of f_r(wi, wo) cos(theta_o)
 d wo, estimated with a fixed (seeded, deterministic) set of cosine-weighted directions:
-a = pi * mean_k f_r(wi, wo_k). A material is flagged non-physical when its weights or values
-are NaN/Inf, a value is negative, or the albedo at any tested incidence exceeds 1 (plus the
-Monte Carlo tolerance).
+a = pi * mean_k f_r(wi, wo_k). Kept for the bundle's display colours (albedo at normal
+incidence) and as the "previous" estimator that ``training.energy.accuracy`` compares with.
+The physical-plausibility check (``Bundle.flags``, ``nbrdf ae-stability``) is
+``training.energy.physical_check``: its quadrature is far more accurate on glossy materials.
 """
 
 from __future__ import annotations
@@ -14,11 +15,6 @@ import math
 
 import numpy as np
 import torch
-
-ALBEDO_THETAS_DEG = (0.0, 30.0, 60.0, 80.0)
-"""incident inclinations of the energy check"""
-ALBEDO_TOLERANCE = 0.02
-"""albedo above 1 + this counts as non-physical (the estimate's noise is well below it)"""
 
 
 def cosine_directions(n: int = 4096, seed: int = 7) -> torch.Tensor:
@@ -67,30 +63,3 @@ def directional_albedo(
     f = batched_forward(flat_t, x, hidden) * valid[:, None]  # (K, T * n, 3)
     k, t = flat_t.shape[0], len(thetas_deg)
     return (math.pi * f.reshape(k, t, -1, 3).mean(-2)).numpy()  # (K, T, 3)
-
-
-def physical_check(flat: np.ndarray, hidden: tuple[int, ...] = (21, 21)) -> list[dict]:
-    """(K, P) decoded weights -> per material {'nan', 'negative', 'max_albedo',
-    'non_physical'}; NaN/Inf weights skip the albedo estimate."""
-    flat = np.asarray(flat, dtype=np.float32)
-    finite = np.all(np.isfinite(flat), axis=-1)
-    safe = np.where(finite[:, None], flat, 0.0)
-    with np.errstate(all="ignore"):
-        alb = directional_albedo(safe, ALBEDO_THETAS_DEG, hidden=hidden)  # (K, T, 3)
-    out = []
-    for k in range(len(flat)):
-        a = alb[k]
-        nan = (not finite[k]) or not np.all(np.isfinite(a))
-        negative = bool(np.any(a < 0))
-        max_albedo = float(np.nanmax(a)) if not nan else float("nan")
-        over = (not nan) and max_albedo > 1 + ALBEDO_TOLERANCE
-        out.append(
-            {
-                "nan": bool(nan),
-                "negative": negative,
-                "max_albedo": max_albedo,
-                "albedo_over_1": bool(over),
-                "non_physical": bool(nan or negative or over),
-            }
-        )
-    return out

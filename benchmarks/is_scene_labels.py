@@ -35,9 +35,9 @@ def main() -> None:
     from training.autoencoder.data import load_split
     from training.importance import _predictor, load_labels
     from training.importance.convergence import metrics, render_progressive
-    from training.importance.convergence_run import make_method
+    from training.importance.convergence_run import make_method, reference_render
     from training.importance.predictor import Predictor, PredictorConfig, train
-    from training.importance.samplers import Combined, Cosine, PhongMix
+    from training.importance.samplers import Cosine, PhongMix
     from training.importance.scenes import make_scene
     from training.importance.train_is import bundle_latents
     from training.library import Library
@@ -63,15 +63,7 @@ def main() -> None:
     fitted = [labels[n] for n in names]
     scene = make_scene(args.scene, args.size)
     k = len(names)
-    s_ref = Combined(
-        [
-            Cosine(),
-            make_method("phong-fitted", fitted, None),
-            make_method("ggx-fitted", fitted, None),
-            *scene.light_samplers,
-        ]
-    )
-    ref = render_progressive(scene, flat, s_ref, [args.ref_spp], seed=1000).images[-1]
+    ref = reference_render(scene, flat, fitted, args.ref_spp, seed=1000).images[-1]
 
     def rmse(sampler, seeds) -> np.ndarray:
         """(K,) mean over seeds of the per-material RMSE at args.spp."""

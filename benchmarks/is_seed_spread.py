@@ -28,8 +28,7 @@ def main() -> None:
     from training.autoencoder.data import load_split
     from training.importance import _predictor, load_labels
     from training.importance.convergence import metrics, render_progressive
-    from training.importance.convergence_run import make_method
-    from training.importance.samplers import Combined, Cosine
+    from training.importance.convergence_run import make_method, reference_render
     from training.importance.scenes import make_scene
     from training.importance.train_is import bundle_latents
     from training.library import Library
@@ -49,15 +48,7 @@ def main() -> None:
     fitted = [labels[n] for n in names]
     predicted = _predictor().predict(bundle_latents(names)[0])
     scene = make_scene(args.scene, args.size)
-    s_ref = Combined(
-        [
-            Cosine(),
-            make_method("phong-fitted", fitted, None),
-            make_method("ggx-fitted", fitted, None),
-            *scene.light_samplers,
-        ]
-    )
-    ref = render_progressive(scene, flat, s_ref, [4096], seed=1000).images[-1]
+    ref = reference_render(scene, flat, fitted, 4096, seed=1000).images[-1]
     mse = {}
     for m in METHODS:
         sampler = make_method(m, fitted, predicted)

@@ -18,20 +18,16 @@ from training.autoencoder.refine import latent_prior, refine_config_for, refine_
 from training.autoencoder.train import decode_numpy, encode_numpy, load_model
 
 
-def ae_latents(model_path: Path, flat: np.ndarray, data: AEData | None = None) -> np.ndarray:
-    """(K, latent) latents of ``flat``: the encoder's, or with ``data`` (the training set the
-    prior comes from) refined as the shipped bundle's (``training.autoencoder.refine``)."""
-    model, cfg = load_model(model_path)
+def ae_latents(model, cfg, flat: np.ndarray, data: AEData | None = None) -> np.ndarray:
+    """(K, latent) latents of ``flat`` under a loaded model (``load_model``): the encoder's, or
+    with ``data`` (the training set the prior comes from) refined as the shipped bundle's
+    (``training.autoencoder.refine``)."""
+    z0 = encode_numpy(model, flat)
     if data is None:
-        return encode_numpy(model, flat)
+        return z0
     prior = latent_prior(model, data, cfg.extra_data, cfg.permutations)
     rc = refine_config_for(cfg, prior)
-    return refine_latents(model, flat, encode_numpy(model, flat), prior.mean, prior.cov, rc)
-
-
-def ae_renders(model_path: Path, latents: np.ndarray, renderer: SphereRenderer) -> np.ndarray:
-    model, _ = load_model(model_path)
-    return renderer.render_numpy(decode_numpy(model, latents))
+    return refine_latents(model, flat, z0, prior.mean, prior.cov, rc)
 
 
 def pca_renders(
@@ -120,15 +116,17 @@ def reconstruction_table(
     ref = renderer.render_numpy(flat)
     results: dict = {"materials": names, "protocol": "see training.autoencoder.metrics"}
     renders: dict[str, np.ndarray] = {}
-    runs: dict[str, tuple[Path, np.ndarray]] = {}
+    runs: dict[str, np.ndarray] = {}  # label -> decoded flat weights
     for label, path in models.items():
-        runs[label] = (path, ae_latents(path, flat))
+        model, cfg = load_model(path)
+        runs[label] = decode_numpy(model, ae_latents(model, cfg, flat))
         if label in refined:
             t0 = time.perf_counter()
-            runs[f"{label}_refined"] = (path, ae_latents(path, flat, data))
+            z = ae_latents(model, cfg, flat, data)
             results[f"{label}_refined_seconds"] = round(time.perf_counter() - t0, 2)
-    for label, (path, z) in runs.items():
-        renders[label] = ae_renders(path, z, renderer)
+            runs[f"{label}_refined"] = decode_numpy(model, z)
+    for label, decoded in runs.items():
+        renders[label] = renderer.render_numpy(decoded)
         results[label] = summarise(image_metrics(renders[label], ref), names)
     pca_other: dict[str, np.ndarray] = {}
     if with_pca:
@@ -145,8 +143,8 @@ def reconstruction_table(
             view = SphereRenderer(64, th)
             ref_v = view.render_numpy(flat)
             row = {
-                label: _brief(image_metrics(ae_renders(path, z, view), ref_v), names)
-                for label, (path, z) in runs.items()
+                label: _brief(image_metrics(view.render_numpy(decoded), ref_v), names)
+                for label, decoded in runs.items()
             }
             if str(th) in pca_other:
                 row["pca"] = _brief(image_metrics(pca_other[str(th)], ref_v), names)

@@ -145,7 +145,8 @@ def latent_prior(
     aug = data.augmented(data.train_names(extra_data), permutations)
     z = encode_numpy(model, aug).astype(np.float64)
     mean, cov = z.mean(0), np.cov(z, rowvar=False)
-    z_train = encode_numpy(model, data.stack(list(data.split["train"])))
+    # the first rows of ``aug`` are the training split, unpermuted (PERMUTATIONS[0] = identity)
+    z_train = z[: len(data.split["train"])]
     far = float(mahalanobis_distance(z_train, mean, cov).max())
     return LatentPrior(mean=mean, cov=cov, train_max_distance=far, n=len(z))
 

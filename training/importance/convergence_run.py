@@ -17,7 +17,12 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from training.importance.convergence import curves, interpolate_at_time, render_progressive
+from training.importance.convergence import (
+    Progressive,
+    curves,
+    interpolate_at_time,
+    render_progressive,
+)
 from training.importance.samplers import Combined, Cosine, GGXMix, PhongMix, UniformHemisphere
 from training.importance.scenes import make_scene
 
@@ -54,6 +59,23 @@ def levels_up_to(max_spp: int) -> list[int]:
     return out
 
 
+def reference_render(
+    scene, flat: torch.Tensor, fitted: list[dict], spp: int, seed: int = 1000, progress=None
+) -> Progressive:
+    """The reference render (``.images[-1]``: (K, P, 3)): ``spp`` samples per pixel of the
+    one-sample MIS mixture of cosine, the fitted Phong and GGX lobes and the scene's light
+    samplers (unbiased, low variance on every material)."""
+    sampler = Combined(
+        [
+            Cosine(),
+            make_method("phong-fitted", fitted, None),
+            make_method("ggx-fitted", fitted, None),
+            *scene.light_samplers,
+        ]
+    )
+    return render_progressive(scene, flat, sampler, [spp], seed=seed, progress=progress)
+
+
 def run_scene(
     scene_name: str,
     names: list[str],
@@ -67,16 +89,8 @@ def run_scene(
     levels = levels_up_to(args.max_spp)
     total = args.ref_spp + len(methods) * levels[-1]
     bar = tqdm(total=total, desc=f"{scene_name}: spp rendered", unit="spp")
-    s_ref = Combined(
-        [
-            Cosine(),
-            make_method("phong-fitted", fitted, None),
-            make_method("ggx-fitted", fitted, None),
-            *scene.light_samplers,
-        ]
-    )
-    ref = render_progressive(
-        scene, flat, s_ref, [args.ref_spp], seed=args.seed + 1000, progress=bar.update
+    ref = reference_render(
+        scene, flat, fitted, args.ref_spp, seed=args.seed + 1000, progress=bar.update
     )
     reference = ref.images[-1]
     results, images = {}, {}

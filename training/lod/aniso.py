@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from training.lod.candidates import ANALYTIC, every_candidate, nbrdf_name
-from training.lod.table import TableConfig, _load, _save, score
+from training.lod.candidates import every_candidate, nbrdf_name
+from training.lod.table import TableConfig, _load, _save, fit_analytic_and_score
 from training.lod.views import ViewSet
 
 ANISO_MATERIALS = {
@@ -77,7 +77,6 @@ def build_aniso(
     import torch
     from tqdm.auto import tqdm
 
-    from training.baselines import fit_baseline
     from training.fit.sources import open_source
     from training.fit.train import fit_sets
 
@@ -119,16 +118,9 @@ def build_aniso(
     t1 = time.perf_counter()
     views = ViewSet(cfg.pixels, cfg.light_thetas_deg, cfg.env_samples)
     for j, m in enumerate(tqdm(mats, desc="analytic fits, render + score")):
-        for a in ANALYTIC:
-            fb, rep = fit_baseline(
-                a, iso_sets[j][0], cfg.analytic_samples, cfg.analytic_steps, seed=cfg.seed
-            )
-            models[j][a] = fb
-            fits[j][a] = {k: rep[k] for k in ("loss", "params", "start_losses", "failed_starts")}
-        ref_views = views.render(truths[j].brdf)
-        cands = {}
-        for name, brdf in models[j].items():
-            cands[name] = {**fits[j][name], "scores": score(views.render(brdf), ref_views)}
+        cands = fit_analytic_and_score(
+            models[j], fits[j], iso_sets[j][0], truths[j].brdf, views, cfg
+        )
         doc["materials"][m.name] = {
             "reference": "analytic",
             "reference_source": m.spec,

@@ -137,6 +137,25 @@ def _save(doc, cfg, command, done, timing, out: Path, weights: dict, weights_out
     atomic_write_text(out, json.dumps(doc, indent=1) + "\n")
 
 
+def fit_analytic_and_score(
+    models: dict, fits: dict, train, reference, views: ViewSet, cfg: TableConfig
+) -> dict:
+    """Add the analytic fits (on ``train``, a TrainingSet) to one material's ``models`` /
+    ``fits``, then render and score every candidate against ``reference`` (a BRDF, or the name
+    of one of ``models``, rendered after the fits). Returns the table row's candidates."""
+    from training.baselines import fit_baseline
+
+    for a in ANALYTIC:
+        fb, rep = fit_baseline(a, train, cfg.analytic_samples, cfg.analytic_steps, seed=cfg.seed)
+        models[a] = fb
+        fits[a] = {k: rep[k] for k in ("loss", "params", "start_losses", "failed_starts")}
+    ref_views = views.render(models[reference] if isinstance(reference, str) else reference)
+    return {
+        name: {**fits[name], "scores": score(views.render(brdf), ref_views)}
+        for name, brdf in models.items()
+    }
+
+
 def build(
     scene: list[SceneMaterial],
     cfg: TableConfig,
@@ -149,7 +168,6 @@ def build(
     import torch
     from tqdm.auto import tqdm
 
-    from training.baselines import fit_baseline
     from training.fit.run import sets_for
     from training.fit.sources import open_source
     from training.fit.train import fit_sets
@@ -188,17 +206,8 @@ def build(
     t1 = time.perf_counter()
     views = ViewSet(cfg.pixels, cfg.light_thetas_deg, cfg.env_samples)
     for j, m in enumerate(tqdm(scene, desc="analytic fits, render + score")):
-        for a in ANALYTIC:
-            fb, rep = fit_baseline(
-                a, trains[j], cfg.analytic_samples, cfg.analytic_steps, seed=cfg.seed
-            )
-            models[j][a] = fb
-            fits[j][a] = {k: rep[k] for k in ("loss", "params", "start_losses", "failed_starts")}
-        ref = models[j][FULL] if m.reference_kind == "teacher" else refs[j].brdf
-        ref_views = views.render(ref)
-        cands = {}
-        for name, brdf in models[j].items():
-            cands[name] = {**fits[j][name], "scores": score(views.render(brdf), ref_views)}
+        ref = FULL if m.reference_kind == "teacher" else refs[j].brdf
+        cands = fit_analytic_and_score(models[j], fits[j], trains[j], ref, views, cfg)
         doc["materials"][m.name] = {
             "reference": m.reference_kind,
             "reference_source": m.reference if m.reference_kind != "teacher" else m.name,

@@ -44,6 +44,15 @@ class AEConfig:
     """directional light inclination for the image loss (paper: 45 degrees, non-frontal)"""
     extra_light_phis_deg: tuple[float, ...] = ()
     """additional light azimuths (same inclination) rendered in the loss; empty = paper"""
+    highlight_patch: int = 0
+    """side in pixels of the highlight patch added to the image loss (0 = off, the paper):
+    a window of a ``highlight_patch_render_size`` px render around the mirror highlight
+    (``training.autoencoder.metrics.LitPixelLoss``), so the loss sees lobes narrower than a
+    64 px pixel"""
+    highlight_patch_render_size: int = 512
+    """sphere image side of the render the highlight patch is cut from"""
+    highlight_patch_weight: float = 1.0
+    """weight of the highlight patch's (relative) MSE against the main view's"""
     epochs: int = 400
     """passes over the augmented training set"""
     batch_size: int = 60
@@ -100,3 +109,12 @@ class AEConfig:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if not self.lr > 0:
             raise ValueError(f"lr must be > 0, got {self.lr}")
+        if not 0 <= int(self.highlight_patch) <= int(self.highlight_patch_render_size):
+            raise ValueError(
+                f"highlight_patch must be in [0, highlight_patch_render_size], "
+                f"got {self.highlight_patch}"
+            )
+        if not self.highlight_patch_weight >= 0:
+            raise ValueError(
+                f"highlight_patch_weight must be >= 0, got {self.highlight_patch_weight}"
+            )

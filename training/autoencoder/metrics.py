@@ -11,6 +11,8 @@ channel_axis=-1, default 7 x 7 window).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 from torch import Tensor
@@ -100,8 +102,17 @@ class LitPixelLoss:
     ``tonemap_gamma(render_directional(...))`` over whole images (unlit and background pixels
     are 1e-12 ^ (1/2.2) in both images and add nothing) but several times faster.
 
-    ``images(flat)``: (K, P) -> (K, L * N_lit, 3) tonemapped radiance of the lit pixels for the
-    L light azimuths; ``loss(pred_images, target_images)`` divides by the full image size."""
+    ``images(flat)``: (K, P) -> (K, L * N_lit [+ patch ** 2], 3) tonemapped radiance of the lit
+    pixels for the L light azimuths, then (``patch`` > 0) the highlight patch;
+    ``per_material(pred, target)`` divides each view by its full image size.
+
+    Highlight patch (``patch`` > 0): a ``patch`` x ``patch`` pixel window of a
+    ``patch_render_size`` px render of the same sphere under the first light, centred on the
+    pixel whose normal is the half vector of light and camera (the mirror highlight). At 64 px
+    one pixel spans about 2.8 degrees of normal, so lobes narrower than that (Blinn-Phong
+    exponents above about 400) look alike; at 512 px a pixel spans about 0.24 degrees. Its MSE
+    (normalised by the window's pixel count; relative like the main view when ``relative``) is
+    added with weight ``patch_weight``."""
 
     def __init__(
         self,
@@ -109,6 +120,9 @@ class LitPixelLoss:
         light_theta_deg: float = 45.0,
         light_phis_deg: tuple[float, ...] = (0.0,),
         hidden: tuple[int, ...] = (21, 21),
+        patch: int = 0,
+        patch_render_size: int = 512,
+        patch_weight: float = 1.0,
     ):
         from training.conventions import directions_to_network_input
         from training.render import light_direction
@@ -121,26 +135,79 @@ class LitPixelLoss:
             lit = (wi[:, 2] > 0) & (wo[:, 2] > 0)
             xs.append(directions_to_network_input(wi[lit], wo[lit]).float())
             coss.append(wi[lit, 2].float())
-        self.x = torch.cat(xs, 0)  # (L * N_lit, 6)
-        self.cos = torch.cat(coss, 0)[:, None]  # (L * N_lit, 1)
+        self.n_main = int(sum(len(x) for x in xs))
+        self.patch, self.patch_weight = int(patch), float(patch_weight)
+        if self.patch > 0:
+            x_p, cos_p = highlight_patch_inputs(
+                self.patch, patch_render_size, light_theta_deg, light_phis_deg[0]
+            )
+            xs.append(x_p)
+            coss.append(cos_p)
+        self.x = torch.cat(xs, 0)  # (L * N_lit [+ patch ** 2], 6)
+        self.cos = torch.cat(coss, 0)[:, None]
         self.hidden = hidden
         self.norm = len(light_phis_deg) * size * size * 3
+        self.patch_norm = max(self.patch, 1) ** 2 * 3
 
     def images(self, flat: Tensor) -> Tensor:
         return tonemap_gamma(shared_input_forward(flat, self.x, self.hidden) * self.cos)
 
     def per_material(self, pred: Tensor, target: Tensor, relative: bool = False) -> Tensor:
-        """(K,) whole-image MSE per material. ``relative``: each material's MSE is divided by
-        its target's mean squared (tonemapped) value plus ``RELATIVE_FLOOR``, so dark
-        materials weigh as much as bright ones (SSIM is averaged per material)."""
-        per = ((pred - target) ** 2).flatten(1).sum(1) / self.norm
+        """(K,) whole-image MSE per material (plus the weighted patch MSE). ``relative``: each
+        view's MSE is divided by its target's mean squared (tonemapped) value plus
+        ``RELATIVE_FLOOR``, so dark materials weigh as much as bright ones (SSIM is averaged
+        per material)."""
+        if self.patch == 0:
+            return self._mse(pred, target, self.norm, relative)
+        m = self.n_main
+        per = self._mse(pred[:, :m], target[:, :m], self.norm, relative)
+        patch = self._mse(pred[:, m:], target[:, m:], self.patch_norm, relative)
+        return per + self.patch_weight * patch
+
+    @staticmethod
+    def _mse(pred: Tensor, target: Tensor, norm: float, relative: bool) -> Tensor:
+        per = ((pred - target) ** 2).flatten(1).sum(1) / norm
         if relative:
-            per = per / ((target**2).flatten(1).sum(1) / self.norm + RELATIVE_FLOOR)
+            per = per / ((target**2).flatten(1).sum(1) / norm + RELATIVE_FLOOR)
         return per
 
     def loss(self, pred: Tensor, target: Tensor, relative: bool = False) -> Tensor:
         """Mean over materials of ``per_material``."""
         return self.per_material(pred, target, relative).mean()
+
+
+def highlight_patch_inputs(
+    patch: int, render_size: int, light_theta_deg: float, light_phi_deg: float = 0.0
+) -> tuple[Tensor, Tensor]:
+    """Network inputs (patch ** 2, 6) and cos theta_i (patch ** 2,) of the ``patch`` x ``patch``
+    pixel window of a ``render_size`` px sphere render (``training.render`` geometry, camera on
+    +z) centred on the pixel whose normal is the half vector of the light and the camera.
+    Pixels off the sphere or unlit get cos = 0 (radiance 0, like the background)."""
+    from training.conventions import directions_to_network_input
+    from training.render import light_direction
+
+    if not 1 <= patch <= render_size:
+        raise ValueError(f"patch must be in [1, {render_size}], got {patch}")
+    light = light_direction(light_theta_deg, light_phi_deg).double()
+    h = light + torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64)
+    h = h / h.norm()
+    geom = sphere_geometry(render_size, torch.float64)
+    # pixel (row i, column j) has x = (j + 0.5) / size * 2 - 1, y = 1 - (i + 0.5) / size * 2
+    cj = int(math.floor((float(h[0]) + 1) / 2 * render_size))
+    ci = int(math.floor((1 - float(h[1])) / 2 * render_size))
+    lo_j, lo_i = cj - patch // 2, ci - patch // 2
+    rows, cols = torch.nonzero(geom.mask, as_tuple=True)
+    inside = (cols >= lo_j) & (cols < lo_j + patch) & (rows >= lo_i) & (rows < lo_i + patch)
+    wi = geom.to_local(light)[inside]
+    wo = geom.to_local(torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64))[inside]
+    cos_i = wi[:, 2]
+    ok = (cos_i > 0) & (wo[:, 2] > 0)
+    x = torch.zeros(patch * patch, 6, dtype=torch.float32)
+    cos = torch.zeros(patch * patch, dtype=torch.float32)
+    slot = (rows[inside] - lo_i) * patch + (cols[inside] - lo_j)
+    x[slot[ok]] = directions_to_network_input(wi[ok], wo[ok]).float()
+    cos[slot[ok]] = cos_i[ok].float()
+    return x, cos
 
 
 def shared_input_forward(flat: Tensor, x: Tensor, hidden: tuple[int, ...] = (21, 21)) -> Tensor:

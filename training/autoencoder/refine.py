@@ -43,6 +43,12 @@ class RefineConfig:
     """light inclination of the loss (the autoencoder's training view)"""
     relative_loss: bool = True
     """per-material relative MSE (as ``AEConfig.relative_loss``)"""
+    highlight_patch: int = 0
+    """highlight patch of the loss (as ``AEConfig.highlight_patch``; 0 = none)"""
+    highlight_patch_render_size: int = 512
+    """as ``AEConfig.highlight_patch_render_size``"""
+    highlight_patch_weight: float = 1.0
+    """as ``AEConfig.highlight_patch_weight``"""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -82,7 +88,15 @@ def refine_latents(
         raise ValueError(f"flat (K, P) and z0 (K, latent) must match, got {flat.shape}, {z0.shape}")
     if cfg.steps <= 0 or len(flat) == 0:
         return z0.copy()
-    loss_fn = LitPixelLoss(cfg.render_size, cfg.light_theta_deg, (0.0,), model.nbrdf_hidden)
+    loss_fn = LitPixelLoss(
+        cfg.render_size,
+        cfg.light_theta_deg,
+        (0.0,),
+        model.nbrdf_hidden,
+        patch=cfg.highlight_patch,
+        patch_render_size=cfg.highlight_patch_render_size,
+        patch_weight=cfg.highlight_patch_weight,
+    )
     w, w_inv = whitening(mean, cov)
     m = torch.as_tensor(np.asarray(mean), dtype=torch.float32)
     was_training = model.training
@@ -160,4 +174,7 @@ def refine_config_for(ae_cfg, prior: LatentPrior, steps: int = 100) -> RefineCon
         render_size=ae_cfg.render_size,
         light_theta_deg=ae_cfg.light_theta_deg,
         relative_loss=ae_cfg.relative_loss,
+        highlight_patch=ae_cfg.highlight_patch,
+        highlight_patch_render_size=ae_cfg.highlight_patch_render_size,
+        highlight_patch_weight=ae_cfg.highlight_patch_weight,
     )

@@ -97,6 +97,9 @@ class Trainer:
             cfg.light_theta_deg,
             (0.0, *cfg.extra_light_phis_deg),
             cfg.nbrdf_hidden,
+            patch=cfg.highlight_patch,
+            patch_render_size=cfg.highlight_patch_render_size,
+            patch_weight=cfg.highlight_patch_weight,
         )
         with torch.no_grad():
             self.target = self.loss_fn.images(self.x)

@@ -57,6 +57,14 @@ def _add_train_args(p: argparse.ArgumentParser) -> None:
         help="normalise each material's image MSE by its brightness",
     )
     p.add_argument(
+        "--highlight-patch",
+        type=int,
+        default=None,
+        help="side (px) of the highlight patch of a 512 px render added to the image loss "
+        "(0 = off)",
+    )
+    p.add_argument("--highlight-patch-weight", type=float, default=None)
+    p.add_argument(
         "--no-extra-data", action="store_true", help="train on the 80 MERL materials only"
     )
     p.add_argument("--seed", type=int, default=None)
@@ -135,6 +143,8 @@ def _config(args):
         "n_probes",
         "relative_loss",
         "encoder_hidden",
+        "highlight_patch",
+        "highlight_patch_weight",
     ):
         val = getattr(args, key, None)
         if val is not None:

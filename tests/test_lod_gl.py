@@ -42,11 +42,26 @@ def test_analytic_shader_matches_torch(renderer, model, rough):
     assert np.median(err) < 1e-4 and np.percentile(err, 99) < 2e-3 * ref.max() + 1e-4
 
 
-def test_measure_covers_every_candidate():
-    from server.lod_gl import measure
-    from training.lod.candidates import all_candidates
+def test_measure_covers_every_candidate_under_both_cost_models():
+    from server.lod_gl import COST_MODELS, measure
+    from training.lod.candidates import all_candidates, every_candidate
 
-    doc = measure(size=16, repeats=1)
-    assert set(doc["candidates"]) == set(all_candidates())
-    assert doc["gl_error"] == "GL_NO_ERROR"
-    assert all(v["frame_ms"] > 0 and v["shading_ms"] >= 0 for v in doc["candidates"].values())
+    doc = measure(sizes=(16, 24), rounds=2, target_ms=0.0, min_frames=1)
+    assert set(doc["candidates"]) == set(every_candidate()) >= set(all_candidates())
+    assert doc["gl_error"] == "GL_NO_ERROR" and doc["version"] == 2
+    assert set(doc["models"]) == set(COST_MODELS) == {"cold", "warm"}
+    for model in COST_MODELS:
+        for size in ("16", "24"):
+            cands = doc["models"][model]["sizes"][size]["candidates"]
+            assert set(cands) == set(every_candidate())
+            for v in cands.values():
+                assert v["frame_ms"] > 0 and v["shading_ms"] >= 0
+                sh = v["shading"]
+                assert sh["n"] == 2 and sh["ci95"][0] <= sh["median"] <= sh["ci95"][1]
+            assert len(doc["raw_round_ms"][size]["any/zero"]) == 2
+    # version-1 layout: the cold model at the first size
+    cold16 = doc["models"]["cold"]["sizes"]["16"]["candidates"]
+    assert doc["candidates"]["nbrdf-8x8"]["shading_ms"] == cold16["nbrdf-8x8"]["shading_ms"]
+    # analytic candidates are one program under both models
+    warm16 = doc["models"]["warm"]["sizes"]["16"]["candidates"]
+    assert warm16["ggx"]["shading"] == cold16["ggx"]["shading"]

@@ -11,8 +11,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from training.lod import TABLE_PATH
-from training.lod.candidates import FULL, all_candidates, aniso_candidates
-from training.lod.selector import NO_TABLE, candidate_costs, check_request, choose, cost_order
+from training.lod.candidates import FULL, all_candidates, aniso_candidates, every_candidate
+from training.lod.selector import (
+    NO_TABLE,
+    candidate_costs,
+    cheaper,
+    check_cost_model,
+    check_request,
+    choose,
+    cost_order,
+)
 
 SIZES = (32, 64, 128, 256)
 
@@ -207,3 +215,138 @@ def test_committed_aniso_entries_need_aniso_input_only_where_anisotropic():
     assert sum(r["input"] == "hd6-aniso" for r in strong) > sum(
         r["input"] == "hd6-aniso" for r in near
     )
+
+
+def gl_doc_v2(cold: dict[str, tuple], warm: dict[str, tuple]) -> dict:
+    """A version-2 ``lod_gl_timing.json``: per model, name -> (median, lo, hi) shading ms at
+    256 px; names not given get a large cost."""
+
+    def cands(v: dict):
+        out = {}
+        for i, n in enumerate(every_candidate()):
+            med, lo, hi = v.get(n, (100.0 + i, 100.0 + i, 100.0 + i))
+            sh = {"median": med, "ci95": [lo, hi]}
+            out[n] = {"shading_ms": max(med, 0.0), "frame_ms": med + 1, "shading": sh}
+        return out
+
+    return {
+        "version": 2,
+        "basis_size": 256,
+        "models": {
+            m: {"basis_size": 256, "sizes": {"256": {"candidates": cands(v)}}}
+            for m, v in (("cold", cold), ("warm", warm))
+        },
+    }
+
+
+def test_cost_model_changes_the_ordering_basis():
+    # cold: ggx measurably cheaper than nbrdf-4x4; warm: the other way round
+    doc = gl_doc_v2(
+        {"ggx": (0.5, 0.4, 0.6), "nbrdf-4x4": (2.0, 1.8, 2.2)},
+        {"ggx": (0.9, 0.8, 1.0), "nbrdf-4x4": (0.3, 0.2, 0.4)},
+    )
+    cold, warm = candidate_costs(None, doc, "cold"), candidate_costs(None, doc, "warm")
+    assert cold["ggx"]["cost_model"] == "cold" and warm["ggx"]["cost_model"] == "warm"
+    assert cold["nbrdf-4x4"]["gl_ms"] == 2.0 and warm["nbrdf-4x4"]["gl_ms"] == 0.3
+    assert warm["nbrdf-4x4"]["gl_ms_ci95"] == [0.2, 0.4]
+    oc, ow = cost_order(cold), cost_order(warm)
+    assert oc.index("ggx") < oc.index("nbrdf-4x4") and ow.index("nbrdf-4x4") < ow.index("ggx")
+    e = entry_from(
+        {n: dict.fromkeys(SIZES, 0.5) for n in all_candidates()}
+        | {"ggx": dict.fromkeys(SIZES, 0.001), "nbrdf-4x4": dict.fromkeys(SIZES, 0.001)}
+    )
+    assert choose("m", e, 64, 0.005, costs=cold)["choice"]["candidate"] == "ggx"
+    r = choose("m", e, 64, 0.005, costs=warm)
+    assert r["choice"]["candidate"] == "nbrdf-4x4" and r["cost_model"] == "warm"
+
+
+def test_costs_within_noise_fall_back_to_the_static_order():
+    # 16x16's median is below 8x8's but their intervals overlap: static order (8x8 first);
+    # 12x12 is measurably cheaper than ggx: it comes first
+    doc = gl_doc_v2(
+        {
+            "ggx": (1.0, 0.9, 1.1),
+            "nbrdf-8x8": (3.0, 2.0, 4.0),
+            "nbrdf-16x16": (2.9, 2.5, 3.5),
+            "nbrdf-12x12": (0.5, 0.45, 0.55),
+            "nbrdf-8x8-aniso": (2.0, 1.5, 2.5),
+        },
+        {},
+    )
+    order = cost_order(candidate_costs(None, doc))
+    assert order.index("nbrdf-8x8") < order.index("nbrdf-16x16")
+    assert order.index("nbrdf-12x12") < order.index("ggx")
+    # measurably cheaper than ggx? no (overlap with 8x8 only): after ggx, before 16x16
+    assert order.index("ggx") < order.index("nbrdf-8x8-aniso")
+    # no interval (version-1 file): the median decides, ties static
+    flat = candidate_costs(None, {"candidates": {"ggx": {"shading_ms": 2.0}, FULL: {}}})
+    assert flat["ggx"]["gl_ms_ci95"] is None
+    assert cost_order(flat)[0] == "ggx" and cost_order(flat)[-1] == FULL
+
+
+def test_version1_file_is_the_cold_model_and_bad_models_are_refused():
+    v1 = {"candidates": {n: {"shading_ms": 1.0 + i} for i, n in enumerate(all_candidates())}}
+    assert candidate_costs(None, v1)["ggx"]["gl_ms"] == 2.0
+    warm = candidate_costs(None, v1, "warm")
+    assert all(c["gl_ms"] is None for c in warm.values())
+    assert cost_order(warm)[:4] == ["blinn-phong", "ggx", "cook-torrance", "nbrdf-4x4"]
+    for bad in ("hot", "", "COLD"):
+        with pytest.raises(ValueError):
+            check_cost_model(bad)
+        with pytest.raises(ValueError):
+            candidate_costs(None, v1, bad)
+
+
+interval_st = st.tuples(st.floats(0.0, 5.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.fixed_dictionaries({n: interval_st for n in every_candidate()}),
+    st.fixed_dictionaries({n: st.tuples(*[loss_st] * 4) for n in all_candidates()}),
+    st.sampled_from(("cold", "warm")),
+    st.sampled_from(SIZES + (20, 300)),
+    st.floats(0.0, 0.2),
+    st.floats(0.0, 0.2),
+)
+def test_monotone_with_noisy_costs(iv, raw, model, px, b1, b2):
+    """With random medians and intervals: the order respects every measurable difference, and
+    the choice stays monotone in budget and size."""
+    spec = {n: (m, m - lo, m + hi) for n, (m, lo, hi) in iv.items()}
+    costs = candidate_costs(None, gl_doc_v2(spec, spec), model)
+    order = cost_order(costs)
+    assert order[-1] == FULL and sorted(order) == sorted(costs)
+    for i, a in enumerate(order[:-1]):
+        for b in order[i + 1 : -1]:
+            assert not cheaper(costs, b, a), (b, a)
+    rank = {n: i for i, n in enumerate(order)}
+    e = entry_from({n: dict(zip(SIZES, v)) for n, v in raw.items()})
+    lo, hi = sorted((b1, b2))
+    tight = choose("m", e, px, lo, costs=costs)["choice"]["candidate"]
+    loose = choose("m", e, px, hi, costs=costs)["choice"]["candidate"]
+    assert rank[loose] <= rank[tight]
+    smaller = choose("m", e, max(1, px // 2), lo, costs=costs)["choice"]["candidate"]
+    assert rank[smaller] <= rank[tight]
+
+
+def test_committed_gl_costs_measure_every_candidate_under_both_models():
+    from training.lod import GL_PATH
+
+    if not GL_PATH.is_file():
+        pytest.skip("no committed GL costs")
+    doc = json.loads(GL_PATH.read_text())
+    if "models" not in doc:
+        pytest.skip("version-1 GL costs")
+    for model in ("cold", "warm"):
+        costs = candidate_costs(None, doc, model)
+        for n, c in costs.items():
+            assert c["gl_ms"] is not None and c["gl_ms_ci95"] is not None, (model, n)
+            assert c["costs_of"] == n  # the anisotropic networks are measured themselves
+        order = cost_order(costs)
+        for i, a in enumerate(order[:-1]):
+            assert not any(cheaper(costs, b, a) for b in order[i + 1 : -1])
+    # the baked program is cheaper than the uniform block for every network
+    cold, warm = candidate_costs(None, doc, "cold"), candidate_costs(None, doc, "warm")
+    for n, c in cold.items():
+        if c["kind"] == "nbrdf":
+            assert warm[n]["gl_ms"] < c["gl_ms"], n

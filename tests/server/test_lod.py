@@ -117,3 +117,52 @@ def test_benchmarks_lists_and_serves_charts(client, results):
     assert client.get("/api/benchmarks/files/missing.png").status_code == 404
     assert client.get("/api/benchmarks/files/..%2Fsettings.py").status_code in (404, 422)
     assert client.get("/api/benchmarks/files/x.txt").status_code == 422
+
+
+def test_cost_model_parameter(client, results, tmp_path):
+    """``cost_model``: cold (the default, the answer without the parameter) or warm; each
+    orders the candidates by its own measured costs; anything else is a 422."""
+    q = {"pixels": 64, "budget": 0.1}
+    default = client.get("/api/materials/brass/lod", params=q).json()
+    cold = client.get("/api/materials/brass/lod", params={**q, "cost_model": "cold"}).json()
+    assert default == cold and cold["cost_model"] == "cold"
+    # the fixture's file is version 1 (cold only): warm has no measured GL costs, static order
+    warm = client.get("/api/materials/brass/lod", params={**q, "cost_model": "warm"})
+    assert warm.status_code == 200 and warm.json()["cost_model"] == "warm"
+    assert all(c["gl_ms"] is None for c in warm.json()["candidates"])
+    assert warm.json()["candidates"][0]["candidate"] == "blinn-phong"
+    # a version-2 file whose warm costs put nbrdf-4x4 first (measurably), cold ones ggx first
+    names = list(all_candidates())
+    (tmp_path / "lod_table.json").write_text((results / "lod_table.json").read_text())
+
+    def cands(first: str) -> dict:
+        out = {}
+        for i, n in enumerate(names):
+            med = 0.1 if n == first else 1.0 + i
+            sh = {"median": med, "ci95": [med * 0.9, med * 1.1]}
+            out[n] = {"shading_ms": med, "frame_ms": med + 1, "shading": sh}
+        return out
+
+    gl = {
+        "version": 2,
+        "renderer": "test",
+        "basis_size": 256,
+        "models": {
+            m: {"basis_size": 256, "sizes": {"256": {"candidates": cands(f)}}}
+            for m, f in (("cold", "ggx"), ("warm", "nbrdf-4x4"))
+        },
+    }
+    (tmp_path / "lod_gl_timing.json").write_text(json.dumps(gl))
+    client.app.state.lod_results_dir = tmp_path
+    try:
+        for model, first in (("cold", "ggx"), ("warm", "nbrdf-4x4")):
+            body = client.get("/api/materials/brass/lod", params={**q, "cost_model": model}).json()
+            assert body["choice"]["candidate"] == first, model
+            assert body["candidates"][0]["gl_ms"] == 0.1
+            assert body["candidates"][0]["gl_ms_ci95"] == pytest.approx([0.09, 0.11])
+    finally:
+        client.app.state.lod_results_dir = results
+    for bad in ("hot", "", "WARM"):
+        r = client.get("/api/materials/brass/lod", params={**q, "cost_model": bad})
+        assert r.status_code == 422, (bad, r.text)
+        assert "cost_model" in r.text

@@ -7,14 +7,18 @@ Every one of them takes the isotropic 6-input encoding (``hd6``, phi_h = 0).
 
 Anisotropic materials (the analytic ``aniso-ggx`` truths of ``training.lod.aniso``) also get
 ``nbrdf-WxW-aniso``: networks of the same widths on the ``hd6-aniso`` input (phi_h kept). They
-have the same weights and multiply-adds as the isotropic network of that width and are given
-its measured costs (not measured separately: the shader differs only in the input encoding,
-and the anisotropic one skips the rotation by -phi_h).
+have the same weights and multiply-adds as the isotropic network of that width; their GL and
+torch costs are measured separately (``server.lod_gl``, ``training.lod.costs``: the shader and
+the encoding differ in the input), and fall back to the isotropic network's where a results
+file predates that (``base``).
 
 Costs that do not depend on the weights: stored floats (memory = 4 bytes each) and, for the
-networks, multiply-adds per evaluation. Measured costs (moderngl ms per 256 x 256 frame, torch
-CPU evaluations per second) live in ``benchmarks/results/lod_gl_timing.json`` and
-``lod_costs.json``; ``training.lod.selector`` orders the candidates by them.
+networks, multiply-adds per evaluation. Measured costs (moderngl ms per 256 x 256 frame under
+the cold and warm cost models, torch CPU evaluations per second) live in
+``benchmarks/results/lod_gl_timing.json`` and ``lod_costs.json``; ``training.lod.selector``
+orders the candidates by them, and by the static order of ``every_candidate`` (analytic models
+by the operation count of their formulas, then networks by multiply-adds, isotropic before
+``hd6-aniso``) wherever the measurement cannot tell two apart.
 """
 
 from __future__ import annotations
@@ -63,7 +67,8 @@ class Candidate:
 
     @property
     def base(self) -> str:
-        """the isotropic candidate whose costs this one has (itself when isotropic)"""
+        """the isotropic candidate of the same width (itself when isotropic): whose costs this one
+        gets where its own were not measured"""
         return self.name.removesuffix(ANISO_SUFFIX)
 
 
@@ -72,8 +77,9 @@ def nbrdf_name(hidden: tuple[int, ...], anisotropic: bool = False) -> str:
 
 
 def all_candidates() -> dict[str, Candidate]:
-    """Every isotropic candidate, keyed by name, analytic first, then networks by size (the
-    candidates of every library material; what ``server.lod_gl`` and ``lod_costs`` measure)."""
+    """Every isotropic candidate, keyed by name, analytic first (Blinn-Phong: one pow; GGX: two
+    square roots and Schlick; Cook-Torrance: an exp, two Smith G1 and Schlick), then networks by
+    size (the candidates of every library material). This is the static cost order."""
     from training.baselines import BASELINES
 
     out = {m: Candidate(m, "analytic", BASELINES[m].n_params) for m in ANALYTIC}

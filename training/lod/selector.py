@@ -8,11 +8,20 @@ maximum), so the answer is conservative and monotone: a smaller on-screen size o
 budget never picks a more expensive model. Above the largest measured size the largest one is
 used and the answer says so.
 
-Cost order: the moderngl shading time per 256 x 256 frame when measured (``lod_gl_timing.json``),
-else the candidates' static order (analytic, then networks by size); at equal cost the
-isotropic candidate comes first (an ``nbrdf-WxW-aniso`` network has the measured costs of
-``nbrdf-WxW``), so ties go to the 6-input isotropic encoding. The material's full network (the
-675-weight ``nbrdf-21x21``; ``nbrdf-21x21-aniso`` for an anisotropic material, the entry's
+Cost order (``cost_order``): by the moderngl shading time per 256 x 256 frame of the chosen
+cost model (``lod_gl_timing.json``, ``server.lod_gl``): ``cold`` (the default, what the API
+answered before the choice existed), networks drawn with the uniform-block program (a
+material's first renders in the server), or ``warm``, with the material's baked program
+(weights as constants: the server's steady state and the browser's). Measured costs carry a
+95 % interval of their median; a candidate is measurably cheaper than another when its
+interval lies wholly below the other's, and then always comes first. Everywhere else (the
+intervals overlap: the measurement cannot tell them apart) the static order decides: analytic
+models, then networks by size, i.e. by multiply-adds, the isotropic network before the
+``hd6-aniso`` one of the same width. Without measured costs the static order alone is used
+(with costs but no intervals, as in a version-1 file, by the shading time itself). An
+``nbrdf-WxW-aniso`` network has its own measured costs where the file has them (``costs_of``:
+itself), else those of ``nbrdf-WxW``. The material's full network (the 675-weight
+``nbrdf-21x21``; ``nbrdf-21x21-aniso`` for an anisotropic material, the entry's
 ``full``) is always last and is the answer when nothing cheaper meets the budget, or when the
 material has no table.
 
@@ -48,15 +57,49 @@ def check_request(pixels: Any, budget: Any, lighting: str = "all") -> tuple[int,
     return int(pixels), float(budget), lighting
 
 
-def candidate_costs(costs: dict | None, gl: dict | None) -> dict[str, dict]:
-    """name -> {kind, hidden, input, anisotropic, memory_bytes, mult_adds, gl_ms, gl_frame_ms,
-    torch_evals_per_s, costs_of}; ``costs_of``: the candidate whose measured costs are used
-    (an anisotropic network gets those of the isotropic one of the same width)."""
+COST_MODELS = ("cold", "warm")
+"""cold: networks drawn with the uniform-block program; warm: with the material's baked
+program (``server.lod_gl.COST_MODELS``)"""
+DEFAULT_COST_MODEL = "cold"
+
+
+def check_cost_model(cost_model: str) -> str:
+    if cost_model not in COST_MODELS:
+        raise ValueError(f"cost_model must be one of {', '.join(COST_MODELS)}, got {cost_model!r}")
+    return cost_model
+
+
+def gl_candidates(gl: dict | None, cost_model: str = DEFAULT_COST_MODEL) -> dict:
+    """name -> {shading_ms, frame_ms, shading: {median, ci95, ...}} of ``cost_model`` at the
+    file's basis size; a version-1 file (top-level ``candidates`` only) is the cold model."""
+    check_cost_model(cost_model)
+    if not gl:
+        return {}
+    if "models" in gl:
+        m = gl["models"].get(cost_model)
+        if not m:
+            return {}
+        basis = str(m.get("basis_size", gl.get("basis_size", 256)))
+        return m.get("sizes", {}).get(basis, {}).get("candidates", {})
+    return gl.get("candidates", {}) if cost_model == "cold" else {}
+
+
+def candidate_costs(
+    costs: dict | None, gl: dict | None, cost_model: str = DEFAULT_COST_MODEL
+) -> dict[str, dict]:
+    """name -> {kind, hidden, input, anisotropic, memory_bytes, mult_adds, gl_ms, gl_ms_ci95,
+    gl_frame_ms, cost_model, torch_evals_per_s, costs_of}; ``gl_ms``: the shading time of
+    ``cost_model``; ``costs_of``: the candidate whose measured GL costs are used (an
+    anisotropic network without its own measurement gets those of the isotropic one of the
+    same width)."""
     out = {}
-    gl_c = (gl or {}).get("candidates", {})
+    gl_c = gl_candidates(gl, cost_model)
     cpu_c = (costs or {}).get("candidates", {})
     for name, c in every_candidate().items():
-        src = name if name in gl_c or name in cpu_c else c.base
+        src = name if name in gl_c or (not gl_c and name in cpu_c) else c.base
+        g = gl_c.get(src, {})
+        ci = (g.get("shading") or {}).get("ci95")
+        cpu = cpu_c.get(name) or cpu_c.get(c.base, {})
         out[name] = {
             "kind": c.kind,
             "hidden": list(c.hidden) if c.hidden else None,
@@ -64,31 +107,52 @@ def candidate_costs(costs: dict | None, gl: dict | None) -> dict[str, dict]:
             "anisotropic": c.anisotropic,
             "memory_bytes": c.memory_bytes,
             "mult_adds": c.mult_adds,
-            "gl_ms": gl_c.get(src, {}).get("shading_ms"),
-            "gl_frame_ms": gl_c.get(src, {}).get("frame_ms"),
-            "torch_evals_per_s": cpu_c.get(src, {}).get("evals_per_s"),
+            "gl_ms": g.get("shading_ms"),
+            "gl_ms_ci95": list(ci) if ci else None,
+            "gl_frame_ms": g.get("frame_ms"),
+            "cost_model": cost_model,
+            "torch_evals_per_s": cpu.get("evals_per_s"),
             "costs_of": src,
         }
     return out
 
 
-def cost_order(costs: dict[str, dict], full: str = FULL) -> list[str]:
-    """Candidate names, cheapest first (isotropic before anisotropic at equal cost); ``full``
-    last."""
+def static_rank(n: str) -> tuple:
+    """The static order: analytic models, then networks by size (multiply-adds), the
+    isotropic network before the ``hd6-aniso`` one of the same width."""
     cands = every_candidate()
-    static = {n: i for i, n in enumerate(cands)}
+    static = {m: i for i, m in enumerate(cands)}
+    c = cands.get(n)
+    return (static.get(c.base, len(static)), c.anisotropic, n) if c else (len(static), True, n)
 
-    def tie(n: str):
-        c = cands.get(n)
-        return (static.get(c.base, len(static)), c.anisotropic) if c else (len(static), True)
 
-    def key(n: str):
-        ms = costs[n]["gl_ms"]
-        return (n == full, ms if ms is not None else math.inf, *tie(n), n)
+def _interval(c: dict) -> tuple[float, float]:
+    ms = c["gl_ms"]
+    ci = c.get("gl_ms_ci95")
+    return (min(ci[0], ms), max(ci[1], ms)) if ci else (ms, ms)
 
-    if all(costs[n]["gl_ms"] is None for n in costs):
-        return sorted(costs, key=lambda n: (n == full, *tie(n), n))
-    return sorted(costs, key=key)
+
+def cheaper(costs: dict[str, dict], a: str, b: str) -> bool:
+    """``a`` is measurably cheaper than ``b``: the upper end of ``a``'s interval lies below the
+    lower end of ``b``'s (without intervals: a smaller shading time)."""
+    return _interval(costs[a])[1] < _interval(costs[b])[0]
+
+
+def cost_order(costs: dict[str, dict], full: str = FULL) -> list[str]:
+    """Candidate names, cheapest first, ``full`` last: the measured candidates in the static
+    order, except that a candidate measurably cheaper than another (``cheaper``) always comes
+    before it (the static order decides wherever the measurement cannot); then candidates
+    without a measured cost (static order)."""
+    measured = sorted(
+        (n for n in costs if n != full and costs[n]["gl_ms"] is not None), key=static_rank
+    )
+    out: list[str] = []
+    while measured:  # the first in static order that nothing left is measurably cheaper than
+        n = next(n for n in measured if not any(cheaper(costs, m, n) for m in measured))
+        out.append(n)
+        measured.remove(n)
+    rest = sorted((n for n in costs if n not in out and n != full), key=static_rank)
+    return out + rest + ([full] if full in costs else [])
 
 
 def losses_at(scores: dict, pixels: int, lighting: str) -> tuple[float, float, int, bool]:
@@ -122,6 +186,7 @@ def choose(
         "pixels": pixels,
         "budget": budget,
         "lighting": lighting,
+        "cost_model": costs[FULL].get("cost_model", DEFAULT_COST_MODEL),
         "input": "hd6",
         "anisotropic": False,
     }

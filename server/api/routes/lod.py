@@ -1,7 +1,9 @@
 """Level of detail and benchmark charts.
 
-GET /api/materials/{name}/lod?pixels=64&budget=0.005&lighting=all  the cheapest model meeting
-    the budget (largest SSIM loss at that on-screen size) and why (``training.lod.selector``)
+GET /api/materials/{name}/lod?pixels=64&budget=0.005&lighting=all&cost_model=cold  the cheapest
+    model meeting the budget (largest SSIM loss at that on-screen size) and why
+    (``training.lod.selector``); ``cost_model``: cold (default: uniform-block programs) or warm
+    (baked programs), the measured GL costs the candidates are ordered by
 GET /api/benchmarks                     the speed/accuracy and LOD charts and the table summary
 GET /api/benchmarks/files/{file}        one PNG / JSON of ``benchmarks/results``
 """
@@ -21,7 +23,15 @@ from fastapi.responses import FileResponse
 from server.api.deps import CatalogDep
 from server.services.errors import Invalid, NotFound
 from training.lod import COSTS_PATH, GL_PATH, RESULTS, TABLE_PATH
-from training.lod.selector import LIGHTING_CHOICES, candidate_costs, check_request, choose
+from training.lod.selector import (
+    COST_MODELS,
+    DEFAULT_COST_MODEL,
+    LIGHTING_CHOICES,
+    candidate_costs,
+    check_cost_model,
+    check_request,
+    choose,
+)
 
 router = APIRouter(tags=["level of detail"])
 
@@ -77,6 +87,14 @@ def material_lod(
     pixels: Annotated[int, Query(description="on-screen size of the object, pixels")] = 64,
     budget: Annotated[float, Query(description="largest allowed SSIM loss (1 - SSIM)")] = 0.005,
     lighting: Annotated[str, Query(description=" | ".join(LIGHTING_CHOICES))] = "all",
+    cost_model: Annotated[
+        str,
+        Query(
+            description="measured GL costs the candidates are ordered by: "
+            + " | ".join(COST_MODELS)
+            + " (cold: uniform-block programs, warm: baked programs)"
+        ),
+    ] = DEFAULT_COST_MODEL,
 ) -> dict:
     """The model a view of ``name`` at ``pixels`` should use under ``budget``, and why.
 
@@ -90,9 +108,12 @@ def material_lod(
         raise Invalid(f"budget must be a finite number, got {budget}")
     try:
         check_request(pixels, budget, lighting)
+        check_cost_model(cost_model)
     except ValueError as e:
         raise Invalid(str(e)) from None
-    costs = candidate_costs(_json(results / COSTS_PATH.name), _json(results / GL_PATH.name))
+    costs = candidate_costs(
+        _json(results / COSTS_PATH.name), _json(results / GL_PATH.name), cost_model
+    )
     out = choose(name, entry, pixels, budget, lighting, costs)
     out["table_source"] = f"benchmarks/results/{TABLE_PATH.name}" if table else None
     return out

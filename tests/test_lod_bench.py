@@ -167,12 +167,18 @@ def test_table_then_bench_regenerates_charts(tmp_path):
     # alumina-oxide is in the sample scene and the library; the analytic entries in neither
     assert sav["scenes"]["library"]["materials"] == 1
     assert sav["scenes"]["sample"]["settings"] == sav["settings"]
+    # both cost models; this version-1 GL file has cold costs only
+    assert set(sav["cost_models"]) == {"cold", "warm"} and sav["cost_model"] == "cold"
+    row = sav["settings"][0]
+    assert row["gl_ratio_by_model"]["cold"] == row["gl_ratio"]
+    assert row["gl_ratio_by_model"]["warm"] is None
     ani = json.loads((res / "lod_aniso.json").read_text())["materials"]
     assert set(ani) == {"aniso-ggx-strong", "aniso-ggx-near-iso"}
     assert all(c["input"] in ("hd6", "hd6-aniso") for m in ani.values() for c in m["choices"])
     text = docs.read_text()
     assert "## Other\n\nkept" in text and "## Speed against accuracy and level of detail" in text
     assert "LOD savings on the whole library" in text and "| aniso-ggx-strong | 32 |" in text
+    assert "GL shading, warm" in text and "- warm: " in text
     (res / "speed_accuracy.png").unlink()
     _run("bench", "--results", str(res), "--docs", str(docs))
     assert (res / "speed_accuracy.png").is_file()

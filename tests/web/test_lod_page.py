@@ -29,6 +29,20 @@ def test_benchmarks_page_and_lod_form(open_page, server):
     text = p.page.locator("#lod-reason").inner_text()
     assert want["choice"]["candidate"] in text and want["reason"] in text
     assert p.page.locator("#lod-result tbody tr").count() == len(want["candidates"])
+    # the cost model select: warm orders by the baked programs' costs
+    p.page.select_option("#lod-cost-model", "warm")
+    p.page.click("#lod-form button")
+    p.page.wait_for_function(
+        "document.querySelector('#lod-result thead').textContent.includes('warm')"
+    )
+    want = httpx.get(
+        server + "/api/materials/alumina-oxide/lod",
+        params={"pixels": 32, "budget": 0.05, "cost_model": "warm"},
+    ).json()
+    assert want["choice"]["candidate"] in p.page.locator("#lod-reason").inner_text()
+    first = p.page.locator("#lod-result tbody tr").first.inner_text()
+    assert first.startswith(want["candidates"][0]["candidate"])
+    p.page.select_option("#lod-cost-model", "cold")
     lib = (listed.get("savings_scenes") or {}).get("library")
     if lib:
         rows = p.page.locator("#bench-savings-library tbody tr").count()
@@ -60,6 +74,8 @@ def test_material_view_shows_lod_badge(open_page, server):
         "(document.querySelector('#lod-badge')?.textContent || '').startsWith('LOD at')"
     )
     want = httpx.get(
-        server + "/api/materials/alumina-oxide/lod", params={"pixels": 256, "budget": 0.005}
+        server + "/api/materials/alumina-oxide/lod",
+        params={"pixels": 256, "budget": 0.005, "cost_model": "warm"},
     ).json()
-    assert want["choice"]["candidate"] in p.page.locator("#lod-badge").inner_text()
+    badge = p.page.locator("#lod-badge").inner_text()
+    assert want["choice"]["candidate"] in badge and "warm" in badge

@@ -137,9 +137,10 @@ def build_aniso(
     return doc
 
 
-def report(table: dict, costs: dict, settings=None) -> dict:
+def report(table: dict, costs: dict, settings=None, warm: dict | None = None) -> dict:
     """Per anisotropic material: the best isotropic and anisotropic network loss per size, and
-    the selector's choice (and its input) at each (pixels, budget) setting."""
+    the selector's choice (and its input) at each (pixels, budget) setting; with ``warm``
+    (the warm cost model's costs) also the choice under that model (``choice_warm``)."""
     from training.lod.savings import SETTINGS
     from training.lod.selector import choose, losses_at
 
@@ -172,6 +173,9 @@ def report(table: dict, costs: dict, settings=None) -> dict:
                     "ssim_loss": r["choice"].get("ssim_loss"),
                 }
             )
+            if warm is not None:
+                rw = choose(name, e, px, budget, "all", warm)
+                picks[-1].update(choice_warm=rw["choice"]["candidate"], input_warm=rw["input"])
         out[name] = {"spec": e["reference_source"], "sizes": per, "choices": picks}
     return out
 
@@ -234,7 +238,9 @@ def write(table: dict, costs_doc, gl_doc, res) -> list:
     from training.formats.errors import atomic_write_text
     from training.lod.selector import candidate_costs
 
-    rep = report(table, candidate_costs(costs_doc, gl_doc))
+    rep = report(
+        table, candidate_costs(costs_doc, gl_doc), warm=candidate_costs(costs_doc, gl_doc, "warm")
+    )
     if not rep:
         return []
     pj, pp = res / "lod_aniso.json", res / "lod_aniso.png"

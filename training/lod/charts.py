@@ -1,8 +1,9 @@
 """Speed against accuracy charts from the saved LOD results (``nbrdf bench``).
 
 ``speed_accuracy.png``: per candidate, the median over materials (bars: inter-quartile range)
-of 1 - SSIM and MAE at one on-screen size against moderngl shading ms per 256 x 256 frame,
-torch CPU microseconds per evaluation and memory; materials scored against the teacher and
+of 1 - SSIM and MAE at one on-screen size against moderngl shading ms per 256 x 256 frame
+(cold: uniform-block programs; warm: baked programs), torch CPU microseconds per evaluation
+and memory; materials scored against the teacher and
 against measured ground truth drawn separately. ``speed_accuracy_materials.png``: one panel per
 material of the sample scene and per anisotropic analytic material (anisotropic networks drawn
 hollow), 1 - SSIM against shading cost at every measured size (a panel per material stays
@@ -35,10 +36,15 @@ def _plt():
     return plt
 
 
-def _x_axes(costs: dict) -> list[tuple[str, str, dict]]:
+def _x_axes(costs: dict, warm: dict | None = None) -> list[tuple[str, str, dict]]:
     axes = []
     if any(c["gl_ms"] is not None for c in costs.values()):
-        axes.append(("gl_ms", "moderngl shading ms per 256x256 frame", {}))
+        axes.append(("gl_ms", "moderngl shading ms / 256x256 frame, cold (uniform block)", {}))
+    if warm and any(c["gl_ms"] is not None for c in warm.values()):
+        # a shading time at or below 0 (analytic models against the empty material, within
+        # noise) cannot sit on a log axis: drawn at 1 microsecond
+        ms = {n: max(c["gl_ms"], 1e-3) for n, c in warm.items() if c["gl_ms"] is not None}
+        axes.append(("gl_ms_warm", "moderngl shading ms / 256x256 frame, warm (baked)", ms))
     if any(c["torch_evals_per_s"] is not None for c in costs.values()):
         us = {n: 1e6 / c["torch_evals_per_s"] for n, c in costs.items() if c["torch_evals_per_s"]}
         axes.append(("torch_us", "torch CPU microseconds per evaluation", us))
@@ -47,7 +53,7 @@ def _x_axes(costs: dict) -> list[tuple[str, str, dict]]:
 
 
 def _xval(costs: dict, key: str, extra: dict, name: str):
-    return extra.get(name) if key == "torch_us" else costs[name][key]
+    return extra.get(name) if key in ("torch_us", "gl_ms_warm") else costs[name][key]
 
 
 def aggregate(table: dict, costs: dict, pixels: int = AGG_PIXELS) -> dict:
@@ -75,10 +81,14 @@ def aggregate(table: dict, costs: dict, pixels: int = AGG_PIXELS) -> dict:
     return out
 
 
-def speed_accuracy(table: dict, costs: dict, path: Path, pixels: int = AGG_PIXELS) -> dict:
+def speed_accuracy(
+    table: dict, costs: dict, path: Path, pixels: int = AGG_PIXELS, warm: dict | None = None
+) -> dict:
+    """``costs``: the cold model's (``candidate_costs``); ``warm``: the warm model's, drawn on
+    its own axis."""
     plt = _plt()
     agg = aggregate(table, costs, pixels)
-    axes_def = _x_axes(costs)
+    axes_def = _x_axes(costs, warm)
     fig, axes = plt.subplots(2, len(axes_def), figsize=(4.6 * len(axes_def), 7.5), squeeze=False)
     colors = {"teacher": "tab:blue", "rgl-measured": "tab:red"}
     labels = {"teacher": "vs the 675-weight teacher", "rgl-measured": "vs measured RGL data"}
@@ -255,6 +265,7 @@ def write_all(
     from training.lod.savings import sample_names
 
     costs = candidate_costs(costs_doc, gl_doc)
+    warm = candidate_costs(costs_doc, gl_doc, "warm")
     res.mkdir(parents=True, exist_ok=True)
     p1, p2, p3, pj = (
         res / "speed_accuracy.png",
@@ -262,7 +273,7 @@ def write_all(
         res / "speed_accuracy_library.png",
         res / "speed_accuracy.json",
     )
-    agg = speed_accuracy(table, costs, p1)
+    agg = speed_accuracy(table, costs, p1, warm=warm)
     analytic = [n for n, m in table["materials"].items() if m["reference"] == "analytic"]
     per_material(table, costs, p2, sample_names(table, data_dir) + analytic)
     lib = library(table, costs, p3)
@@ -270,6 +281,7 @@ def write_all(
         "pixels": AGG_PIXELS,
         "lighting": "all (worse of directional and environment)",
         "costs": costs,
+        "costs_warm": warm,
         "aggregate": agg,
         "library": lib,
         "gl_renderer": (gl_doc or {}).get("renderer"),

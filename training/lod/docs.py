@@ -8,7 +8,7 @@ import re
 from pathlib import Path
 
 from training.lod.charts import aggregate
-from training.lod.selector import candidate_costs, cost_order
+from training.lod.selector import COST_MODELS, candidate_costs, cheaper, cost_order
 
 HEADING = "## Speed against accuracy and level of detail"
 
@@ -30,22 +30,121 @@ def _short(command: str, most: int = 8) -> str:
     return " ".join([*lead, f"<{n} names>", *parts[first_flag:]])
 
 
-def _savings_table(s: dict, what: str) -> list[str]:
+def _counts(c: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in sorted(c.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def _savings_table(s: dict, what: str, warm: dict | None = None) -> list[str]:
+    """``s``: the cold (default) model's report of a scene; ``warm``: the warm model's."""
     lines = [
         "",
         f"LOD savings on {what} ({s['materials']} materials; selector: cheapest candidate "
-        "with 1 - SSIM <= budget at that size; totals against always using the 675-weight "
-        "network):",
+        "with 1 - SSIM <= budget at that size, in the order of each cost model; totals against "
+        "always using the 675-weight network; cold: uniform-block programs, warm: baked "
+        "programs):",
         "",
-        "| pixels | budget | shading time | memory | choices |",
-        "|---|---|---|---|---|",
+        "| pixels | budget | GL shading, cold | GL shading, warm | memory, cold | memory, warm "
+        "| choices (cold order) | choices (warm order) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for r in s["settings"]:
-        ch = ", ".join(f"{k} {v}" for k, v in sorted(r["counts"].items(), key=lambda kv: -kv[1]))
+    for i, r in enumerate(s["settings"]):
+        w = (warm or {}).get("settings", [None] * (i + 1))[i]
+        same = w is not None and w["counts"] == r["counts"]
         lines.append(
             f"| {r['pixels']} | {r['budget']:g} | {_f(r.get('gl_ratio'), '.1%')} | "
-            f"{r['memory_ratio']:.1%} | {ch} |"
+            f"{_f(w and w.get('gl_ratio'), '.1%')} | {r['memory_ratio']:.1%} | "
+            f"{_f(w and w['memory_ratio'], '.1%')} | {_counts(r['counts'])} | "
+            f"{'same' if same else ('-' if w is None else _counts(w['counts']))} |"
         )
+    return lines
+
+
+def _gl_cell(gl: dict | None, model: str, size: int, name: str) -> str:
+    """'median [lo, hi]' of a candidate's shading time (ms) under ``model`` at ``size``."""
+    if gl and "models" not in gl:  # version 1: the cold model at one size, no interval
+        v = gl.get("candidates", {}).get(name) if model == "cold" else None
+        return "-" if v is None else _f(v.get("shading_ms"))
+    try:
+        sh = gl["models"][model]["sizes"][str(size)]["candidates"][name]["shading"]
+    except (KeyError, TypeError):
+        return "-"
+    return f"{sh['median']:.3g} [{sh['ci95'][0]:.3g}, {sh['ci95'][1]:.3g}]"
+
+
+def _cpu_cell(costs_doc: dict | None, name: str, batch: str | None = None) -> str:
+    doc = costs_doc or {}
+    if "batches" in doc:
+        v = doc["batches"].get(batch or str(doc.get("basis_batch")), {}).get(name)
+        if not v:
+            return "-"
+        e = v["evals_per_s"]
+        return f"{e['median']:.3g} [{e['ci95'][0]:.3g}, {e['ci95'][1]:.3g}]"
+    v = doc.get("candidates", {}).get(name)
+    return "-" if not v else f"{v['evals_per_s']:.3g}"
+
+
+def _order_text(costs: dict) -> str:
+    """'a ~ b < c ...': ``cost_order``, '<' where the left one is measurably cheaper than the
+    right one, '~' where the measurement cannot tell them apart (the static order decides)."""
+    order = [n for n in cost_order(costs) if costs[n]["gl_ms"] is not None]
+    out = order[:1]
+    for a, b in zip(order, order[1:]):
+        out += ["<" if cheaper(costs, a, b) else "~", b]
+    return " ".join(f"`{x}`" if x not in "<~" else x for x in out)
+
+
+def _cost_lines(costs_doc: dict | None, gl_doc: dict | None) -> list[str]:
+    gl = gl_doc or {}
+    sizes = gl.get("sizes", [gl.get("size", 256)])
+    basis = gl.get("basis_size", gl.get("size", 256))
+    cpu = costs_doc or {}
+    batch = cpu.get("basis_batch")
+    lines = [
+        f"Costs (moderngl: `{gl.get('renderer', 'not measured')}`, sphere of {basis} px, "
+        f"{gl.get('rounds', gl.get('repeats', '-'))} interleaved rounds at "
+        f"{' and '.join(map(str, sizes))} px (`{gl.get('command', 'python -m server.lod_gl')}`, "
+        f"{gl.get('date', '-')}, {gl.get('wall_s', '-')} s, load average "
+        f"{gl.get('load_average_start', '-')} at the start, {gl.get('load_average_end', '-')} "
+        "at the end); shading = frame - the empty material's frame of the same round, median "
+        "over rounds [95 % bootstrap interval of the median], ms per frame; cold: networks drawn "
+        "with the uniform-block program, warm: with their baked program (analytic models: the "
+        "same program in both); torch: float32, 1 thread, "
+        + (
+            f"batch {batch} pairs, {cpu.get('rounds')} interleaved rounds, median "
+            f"[95 % interval] (`{cpu.get('command')}`, {cpu.get('date')}, load average "
+            f"{cpu.get('load_average_start')} -> {cpu.get('load_average_end')}):"
+            if batch
+            else "best of 3 passes over 1e6 pairs:"
+        ),
+        "",
+    ]
+    head = ["candidate", "bytes", "mult-adds"]
+    for m in COST_MODELS:
+        head += [f"GL shading ms, {m}, {s} px" for s in sizes]
+    head += [f"torch evals/s (batch {batch})" if batch else "torch evals/s"]
+    if batch and "batches" in cpu:
+        head += [f"torch evals/s (batch {b})" for b in cpu["batches"] if b != str(batch)]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    costs = candidate_costs(costs_doc, gl_doc)
+    for n, c in costs.items():
+        cells = [n, str(c["memory_bytes"]), _f(c["mult_adds"], "d")]
+        for m in COST_MODELS:
+            cells += [_gl_cell(gl_doc, m, s, n) for s in sizes]
+        cells.append(_cpu_cell(costs_doc, n))
+        if batch and "batches" in cpu:
+            cells += [_cpu_cell(costs_doc, n, b) for b in cpu["batches"] if b != str(batch)]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        f"Cost order of the selector at {basis} px (`training.lod.selector.cost_order`: a "
+        "candidate measurably cheaper than another, its interval wholly below the other's, "
+        "comes first; elsewhere the static order decides: analytic, then networks by "
+        "multiply-adds, isotropic before `hd6-aniso`; `<`: the left one measurably cheaper, "
+        "`~`: not distinguishable; the full network is always last):",
+        "",
+    ]
+    for m in COST_MODELS:
+        lines.append(f"- {m}: {_order_text(candidate_costs(costs_doc, gl_doc, m))}")
     return lines
 
 
@@ -57,10 +156,9 @@ def _aniso_lines(doc: dict) -> list[str]:
         "NBRDFs (`hd6` input; phi_h sampled uniformly and dropped at the input) of the table's "
         "widths and 21x21 on the table's pairs, and anisotropic NBRDFs (`hd6-aniso`, "
         f"`FitConfig(anisotropic=True)`) of the same widths on {doc.get('aniso_factor', 5)}x as "
-        "many pairs, all fitted to the truth with the table's recipe otherwise. An "
-        "`nbrdf-WxW-aniso` network is given the measured costs of `nbrdf-WxW` (not measured "
-        "separately: same weights and multiply-adds; its shader differs only in the input "
-        "encoding); at equal cost the isotropic one is preferred.",
+        "many pairs, all fitted to the truth with the table's recipe otherwise. The "
+        "`nbrdf-WxW-aniso` networks' costs are measured (costs table above); where they cannot "
+        "be told apart from those of `nbrdf-WxW`, the isotropic one is preferred.",
         "",
         "| material | pixels | best analytic | best hd6 NBRDF | best hd6-aniso NBRDF |",
         "|---|---|---|---|---|",
@@ -74,7 +172,8 @@ def _aniso_lines(doc: dict) -> list[str]:
             lines.append(f"| {name} | {px} | " + " | ".join(cells) + " |")
     lines += [
         "",
-        "Choices of the selector (1 - SSIM, worse of directional and environment):",
+        "Choices of the selector (1 - SSIM, worse of directional and environment; cold cost "
+        "order, the warm one's named where it differs):",
         "",
         "| material | "
         + " | ".join(
@@ -87,7 +186,15 @@ def _aniso_lines(doc: dict) -> list[str]:
     for name, m in doc["materials"].items():
         lines.append(
             f"| {name} (`{m['spec'].split(':', 1)[1]}`) | "
-            + " | ".join(f"{c['choice']} ({c['input']})" for c in m["choices"])
+            + " | ".join(
+                f"{c['choice']} ({c['input']})"
+                + (
+                    f"; warm: {c['choice_warm']} ({c['input_warm']})"
+                    if c.get("choice_warm", c["choice"]) != c["choice"]
+                    else ""
+                )
+                for c in m["choices"]
+            )
             + " |"
         )
     return lines
@@ -134,9 +241,11 @@ def section(table: dict, costs_doc, gl_doc, res: Path) -> str:
         "`benchmarks/results/lod_table.json`, `lod_weights.npz`), `nbrdf lod-table NAMES... "
         "--max-materials 30` (the rest of the library in chunks; skips materials already in the "
         "table), `nbrdf lod-table --aniso` (the anisotropic materials), "
-        "`python -m server.lod_gl` (moderngl frame times), "
-        "`nbrdf bench --run` (torch CPU costs, then every chart from the saved results; "
-        "`nbrdf bench` alone only redraws).",
+        "`flock /tmp/nbrdf-heavy.lock python -m server.lod_gl` (moderngl frame times of both "
+        "cost models at 256 and 512 px, `benchmarks/results/lod_gl_timing.json`), "
+        "`flock /tmp/nbrdf-heavy.lock nbrdf bench --run` (torch CPU costs, "
+        "`lod_costs.json`, then every chart from the saved results; `nbrdf bench` alone only "
+        "redraws; `--docs docs/benchmarks.md` rewrites this section).",
         "",
     ]
     if runs:
@@ -149,21 +258,7 @@ def section(table: dict, costs_doc, gl_doc, res: Path) -> str:
             ),
             "",
         ]
-    gl_name = (gl_doc or {}).get("renderer", "not measured")
-    lines += [
-        f"Costs (moderngl: `{gl_name}`, 256x256 sphere, median of "
-        f"{(gl_doc or {}).get('repeats', '-')} frames; shading = frame - the frame of an empty "
-        "material; torch: float32, 1 thread, 1e6 pairs):",
-        "",
-        "| candidate | bytes | mult-adds | GL shading ms | GL frame ms | torch evals/s |",
-        "|---|---|---|---|---|---|",
-    ]
-    for n in order:
-        c = costs[n]
-        lines.append(
-            f"| {n} | {c['memory_bytes']} | {_f(c['mult_adds'], 'd')} | {_f(c['gl_ms'])} | "
-            f"{_f(c['gl_frame_ms'])} | {_f(c['torch_evals_per_s'], '.3g')} |"
-        )
+    lines += _cost_lines(costs_doc, gl_doc)
     agg = aggregate(table, costs)
     lines += [
         "",
@@ -186,9 +281,10 @@ def section(table: dict, costs_doc, gl_doc, res: Path) -> str:
     if sav.is_file():
         s = json.loads(sav.read_text())
         scenes = s.get("scenes", {"sample": s})
-        lines += _savings_table(scenes["sample"], "the sample scene")
+        warm = s.get("cost_models", {}).get("warm", {}).get("scenes", {})
+        lines += _savings_table(scenes["sample"], "the sample scene", warm.get("sample"))
         if "library" in scenes:
-            lines += _savings_table(scenes["library"], "the whole library")
+            lines += _savings_table(scenes["library"], "the whole library", warm.get("library"))
     ani = res / "lod_aniso.json"
     if ani.is_file() and json.loads(ani.read_text()).get("materials"):
         lines += _aniso_lines(json.loads(ani.read_text()))

@@ -1,7 +1,12 @@
 """Savings of LOD selection on a scene: for a few (pixels, budget) settings, every material of
 the scene gets the selector's choice; totals of shading cost (moderngl ms per 256 x 256 frame,
 summed over materials, so the ratio is the one for equal-sized objects) and of memory, against
-always using the 675-weight network.
+always using the 675-weight network. Under both GL cost models
+(``training.lod.selector.COST_MODELS``): ``cold`` (uniform-block programs, the default and the
+top level of ``lod_savings.json``) and ``warm`` (baked programs); each model orders the
+candidates by its own measured costs, so the choices can differ too
+(``cost_models.<model>.scenes``; every row also has ``gl_ratio_by_model`` and
+``counts_by_model``).
 
 Two scenes: 'sample' (the sample scene of ``training.lod.scene``: 5 RGL measurements + the 20
 autoencoder test-split materials; ``benchmarks/results/lod_savings.json`` top level and
@@ -16,7 +21,7 @@ from collections import Counter
 from pathlib import Path
 
 from training.lod.candidates import FULL
-from training.lod.selector import candidate_costs, choose
+from training.lod.selector import COST_MODELS, DEFAULT_COST_MODEL, candidate_costs, choose
 
 SETTINGS = ((32, 0.02), (64, 0.01), (64, 0.005), (128, 0.005), (256, 0.002), (256, 0.0005))
 """(pixels, budget = largest SSIM loss) pairs of the report"""
@@ -64,13 +69,16 @@ def chart(doc: dict, path: Path, title: str | None = None) -> None:
     labels = [f"{r['pixels']} px\n<= {r['budget']:g}" for r in rows]
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     x = range(len(rows))
-    axes[0].bar(
-        [i - 0.2 for i in x],
-        [r.get("gl_ratio", float("nan")) for r in rows],
-        0.4,
-        label="shading time",
-    )
-    axes[0].bar([i + 0.2 for i in x], [r["memory_ratio"] for r in rows], 0.4, label="memory")
+    by_model = [r.get("gl_ratio_by_model") or {"cold": r.get("gl_ratio")} for r in rows]
+    for j, m in enumerate(COST_MODELS):
+        what = "uniform-block programs" if m == "cold" else "baked programs"
+        axes[0].bar(
+            [i - 0.27 + 0.27 * j for i in x],
+            [float("nan") if b.get(m) is None else b[m] for b in by_model],
+            0.27,
+            label=f"GL shading time, {m} ({what})",
+        )
+    axes[0].bar([i + 0.27 for i in x], [r["memory_ratio"] for r in rows], 0.27, label="memory")
     axes[0].axhline(1.0, color="k", lw=0.8)
     axes[0].set_xticks(list(x), labels, fontsize=7)
     axes[0].set_ylabel("scene total / always 675 weights")
@@ -90,7 +98,10 @@ def chart(doc: dict, path: Path, title: str | None = None) -> None:
     axes[1].set_xticks(list(x), labels, fontsize=7)
     axes[1].set_ylabel("materials")
     axes[1].legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    axes[1].set_title("Chosen model per setting (budget: largest 1 - SSIM)", fontsize=9)
+    axes[1].set_title(
+        f"Chosen model per setting (budget: largest 1 - SSIM; {DEFAULT_COST_MODEL} cost order)",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -108,13 +119,32 @@ def write(
 ) -> list[Path]:
     from training.formats.errors import atomic_write_text
 
-    costs = candidate_costs(costs_doc, gl_doc)
-    sample = report(table, costs, names=sample_names(table, data_dir))
-    library = report(table, costs)
+    names = sample_names(table, data_dir)
+    models = {}
+    for m in COST_MODELS:
+        costs = candidate_costs(costs_doc, gl_doc, m)
+        models[m] = {
+            "scenes": {"sample": report(table, costs, names=names), "library": report(table, costs)}
+        }
+    for m in COST_MODELS:  # each row: the shading ratio and choices under every model
+        for scene, rep in models[m]["scenes"].items():
+            for i, row in enumerate(rep["settings"]):
+                others = {k: models[k]["scenes"][scene]["settings"][i] for k in COST_MODELS}
+                row["gl_ratio_by_model"] = {k: o.get("gl_ratio") for k, o in others.items()}
+                row["counts_by_model"] = {k: o["counts"] for k, o in others.items()}
+    default = models[DEFAULT_COST_MODEL]["scenes"]
+    sample, library = default["sample"], default["library"]
     doc = {
         **sample,
         "scene": "sample",
+        "cost_model": DEFAULT_COST_MODEL,
         "scenes": {"sample": sample, "library": library},
+        "cost_models": models,
+        "gl_source": {
+            "renderer": (gl_doc or {}).get("renderer"),
+            "date": (gl_doc or {}).get("date"),
+            "basis_size": (gl_doc or {}).get("basis_size", (gl_doc or {}).get("size")),
+        },
         "command": "nbrdf bench",
     }
     pj = res / "lod_savings.json"

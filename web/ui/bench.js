@@ -27,18 +27,26 @@ async function getJson(url) {
 /** @param {number | null | undefined} v @param {number} [digits] */
 const fmt = (v, digits = 3) => (v == null ? "–" : Number(v).toPrecision(digits));
 
-/** GET /api/materials/{name}/lod as an object. @param {string} name @param {number} pixels @param {number} budget @param {string} lighting */
-export function fetchLod(name, pixels, budget, lighting = "all") {
-  const q = new URLSearchParams({ pixels: String(pixels), budget: String(budget), lighting });
+/**
+ * GET /api/materials/{name}/lod as an object. ``costModel``: "cold" (uniform-block programs,
+ * the server's default) or "warm" (baked programs: what this page's WebGL sphere draws).
+ * @param {string} name @param {number} pixels @param {number} budget @param {string} lighting @param {string} [costModel]
+ */
+export function fetchLod(name, pixels, budget, lighting = "all", costModel = "cold") {
+  const q = new URLSearchParams({ pixels: String(pixels), budget: String(budget), lighting, cost_model: costModel });
   return getJson(`/api/materials/${encodeURIComponent(name)}/lod?${q}`);
 }
 
-/** The candidates table of a LOD answer. @param {any} lod */
+/** "median [lo, hi]" of a candidate's GL shading ms. @param {any} c */
+const glCell = (c) => (c.gl_ms == null ? "–" : c.gl_ms_ci95 ? `${fmt(c.gl_ms)} [${fmt(c.gl_ms_ci95[0], 2)}, ${fmt(c.gl_ms_ci95[1], 2)}]` : fmt(c.gl_ms));
+
+/** The candidates table of a LOD answer (in the selector's cost order). @param {any} lod */
 export function lodTable(lod) {
-  const head = el("tr", {}, ["candidate", "input", "1 − SSIM", "MAE", "GL shading ms", "bytes", "meets budget"].map((h) => el("th", { textContent: h })));
+  const gl = `GL shading ms, ${lod.cost_model ?? "cold"} [95 % interval]`;
+  const head = el("tr", {}, ["candidate", "input", "1 − SSIM", "MAE", gl, "bytes", "meets budget"].map((h) => el("th", { textContent: h })));
   const rows = lod.candidates.map((/** @type {any} */ c) => el("tr", { className: c.candidate === lod.choice.candidate ? "lod-chosen" : "" }, [
     el("td", { textContent: c.candidate }), el("td", { textContent: c.input ?? "hd6" }), el("td", { textContent: fmt(c.ssim_loss) }), el("td", { textContent: fmt(c.mae) }),
-    el("td", { textContent: fmt(c.gl_ms) }), el("td", { textContent: String(c.memory_bytes) }), el("td", { textContent: c.meets_budget ? "yes" : "no" }),
+    el("td", { textContent: glCell(c) }), el("td", { textContent: String(c.memory_bytes) }), el("td", { textContent: c.meets_budget ? "yes" : "no" }),
   ]));
   return el("table", { className: "lod-table" }, [el("thead", {}, [head]), el("tbody", {}, rows)]);
 }
@@ -51,6 +59,7 @@ function buildSection() {
     el("label", {}, ["On screen (px) ", el("input", { id: "lod-pixels", type: "number", min: "1", max: "16384", value: "64", required: true })]),
     el("label", {}, ["Budget (largest 1 − SSIM) ", el("input", { id: "lod-budget", type: "number", min: "0", max: "1", step: "any", value: "0.005", required: true })]),
     el("label", {}, ["Lighting ", el("select", { id: "lod-lighting" }, ["all", "directional", "environment"].map((v) => el("option", { value: v, textContent: v })))]),
+    el("label", {}, ["Cost model ", el("select", { id: "lod-cost-model" }, [["cold", "cold (uniform block)"], ["warm", "warm (baked)"]].map(([v, t]) => el("option", { value: v, textContent: t })))]),
     el("button", { textContent: "Choose model" }),
   ]);
   /** @type {HTMLInputElement} */ (form.querySelector("#lod-material")).setAttribute("list", "material-names");
@@ -84,7 +93,8 @@ async function runLod() {
   const name = /** @type {HTMLInputElement} */ ($("lod-material")).value.trim();
   const px = Number(/** @type {HTMLInputElement} */ ($("lod-pixels")).value);
   const budget = Number(/** @type {HTMLInputElement} */ ($("lod-budget")).value);
-  const lod = await fetchLod(name, px, budget, /** @type {HTMLSelectElement} */ ($("lod-lighting")).value);
+  const select = (/** @type {string} */ id) => /** @type {HTMLSelectElement} */ ($(id)).value;
+  const lod = await fetchLod(name, px, budget, select("lod-lighting"), select("lod-cost-model"));
   const p = $("lod-reason");
   p.hidden = false;
   p.className = "note ok";
@@ -105,12 +115,16 @@ async function loadBenchmarks() {
   $("bench-savings-library").replaceChildren(lib ? savingsTable(lib.settings) : none());
 }
 
-/** The savings table of one scene. @param {any[]} settings */
+/** @param {number | null | undefined} v */
+const pct = (v) => (v == null ? "–" : `${(100 * v).toFixed(1)} %`);
+
+/** The savings table of one scene (choices: the cold cost order). @param {any[]} settings */
 function savingsTable(settings) {
-  const head = el("tr", {}, ["pixels", "budget", "shading time vs 675 weights", "memory vs 675 weights", "choices"].map((h) => el("th", { textContent: h })));
+  const head = el("tr", {}, ["pixels", "budget", "GL shading vs 675 weights, cold", "GL shading, warm (baked)", "memory vs 675 weights", "choices"].map((h) => el("th", { textContent: h })));
   const rows = settings.map((/** @type {any} */ r) => el("tr", {}, [
     el("td", { textContent: String(r.pixels) }), el("td", { textContent: String(r.budget) }),
-    el("td", { textContent: r.gl_ratio == null ? "–" : `${(100 * r.gl_ratio).toFixed(1)} %` }),
+    el("td", { textContent: pct(r.gl_ratio_by_model?.cold ?? r.gl_ratio) }),
+    el("td", { textContent: pct(r.gl_ratio_by_model?.warm) }),
     el("td", { textContent: `${(100 * r.memory_ratio).toFixed(1)} %` }),
     el("td", { textContent: Object.entries(r.counts).map(([k, v]) => `${k} ${v}`).join(", ") }),
   ]));
@@ -163,9 +177,9 @@ function installBadge() {
     const px = Number(res?.value ?? 256);
     const mine = ++seq;
     try {
-      const lod = await fetchLod(name, px, 0.005);
+      const lod = await fetchLod(name, px, 0.005, "all", "warm"); // the live sphere: baked
       if (mine !== seq) return;
-      badge.textContent = `LOD at ${px} px, budget 0.005: ${lod.choice.candidate} (${lod.choice.memory_bytes} bytes) — ${lod.reason}. The live sphere renders the 675-weight network.`;
+      badge.textContent = `LOD at ${px} px, budget 0.005 (warm cost order: baked programs): ${lod.choice.candidate} (${lod.choice.memory_bytes} bytes) — ${lod.reason}. The live sphere renders the 675-weight network.`;
       badge.title = lod.candidates.map((/** @type {any} */ c) => `${c.candidate}: 1-SSIM ${fmt(c.ssim_loss)}`).join("\n");
     } catch (e) {
       if (mine === seq) badge.textContent = `LOD: ${String(/** @type {any} */ (e)?.message ?? e)}`;

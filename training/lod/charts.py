@@ -196,7 +196,7 @@ def per_material(table: dict, costs: dict, path: Path, names=None) -> None:
     for ax in list(axes.flat)[len(mats) :]:
         ax.axis("off")
     axes[0][0].legend(fontsize=6)
-    xl = "moderngl shading ms / 256x256 frame" if key == "gl_ms" else "memory bytes"
+    xl = "moderngl shading ms / 256x256 frame (cold)" if key == "gl_ms" else "memory bytes"
     fig.suptitle(
         f"1 - SSIM (y, worse of directional/environment) against {xl} (x), per "
         "material; each size a colour",

@@ -85,12 +85,21 @@ def _cpu_cell(costs_doc: dict | None, name: str, batch: str | None = None) -> st
 
 def _order_text(costs: dict) -> str:
     """'a ~ b < c ...': ``cost_order``, '<' where the left one is measurably cheaper than the
-    right one, '~' where the measurement cannot tell them apart (the static order decides)."""
+    right one, '~' where the measurement cannot tell them apart (the static order decides);
+    then, for each candidate, the first later one it is measurably cheaper than."""
     order = [n for n in cost_order(costs) if costs[n]["gl_ms"] is not None]
     out = order[:1]
     for a, b in zip(order, order[1:]):
         out += ["<" if cheaper(costs, a, b) else "~", b]
-    return " ".join(f"`{x}`" if x not in "<~" else x for x in out)
+    text = " ".join(f"`{x}`" if x not in "<~" else x for x in out)
+    firsts = []
+    for i, a in enumerate(order):
+        b = next((b for b in order[i + 1 :] if cheaper(costs, a, b)), None)
+        if b is not None and not (i + 1 < len(order) and order[i + 1] == b):
+            firsts.append(f"`{a}` < `{b}`")
+    if firsts:
+        text += "; measurably cheaper beyond the next: " + ", ".join(firsts)
+    return text
 
 
 def _cost_lines(costs_doc: dict | None, gl_doc: dict | None) -> list[str]:

@@ -80,9 +80,10 @@ def chart(doc: dict, path: Path, title: str | None = None) -> None:
         )
     axes[0].bar([i + 0.27 for i in x], [r["memory_ratio"] for r in rows], 0.27, label="memory")
     axes[0].axhline(1.0, color="k", lw=0.8)
+    axes[0].set_ylim(0, 1.35)  # room for the legend above the bars
     axes[0].set_xticks(list(x), labels, fontsize=7)
     axes[0].set_ylabel("scene total / always 675 weights")
-    axes[0].legend(fontsize=7)
+    axes[0].legend(fontsize=7, loc="upper left", ncol=2)
     axes[0].set_title(title or f"Scene of {doc['materials']} materials", fontsize=9)
     from training.lod.candidates import every_candidate
 

@@ -25,10 +25,19 @@ times. Baked programs are kept in an LRU of ``baked_programs`` entries (default 
 program is released and its material starts counting again. ``bake_after_pixels=0`` bakes on
 the first render; ``baked_programs=0`` never bakes. Images are never cached here (that is the
 render service's optional image cache).
+
+Outputs: ``display=False`` (``format=npy``), the linear float32 radiance from an RGBA32F
+target; ``display=True`` (PNG), the 8-bit display values mapped in the fragment shader
+(``shaders.DISPLAY_MAP``) into an RGBA8 target and read back as uint8 RGB, a quarter of the
+bytes and no numpy mapping. GIL: moderngl holds it in every call, so the wait for llvmpipe's
+rasteriser threads goes through ``glFinish`` called by ctypes (which releases it): the
+server's other Python threads run while the frame is drawn; the read-back after it is a copy.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import hashlib
 import math
 import os
@@ -74,6 +83,21 @@ SEEN_MATERIALS = 4096
 """materials whose uniform-block pixel count is remembered (LRU)"""
 
 
+def _gl_finish_without_gil():
+    """``glFinish`` of libGL (the library glcontext's EGL backend loads its GL functions from)
+    as a ctypes function: ctypes releases the GIL for the call. None where it cannot be
+    found (the read-back then waits for the frame itself, holding the GIL)."""
+    name = ctypes.util.find_library("GL")
+    if name is None:
+        return None
+    try:
+        fn = ctypes.CDLL(name).glFinish
+    except (OSError, AttributeError):
+        return None
+    fn.restype, fn.argtypes = None, []
+    return fn
+
+
 def weights_key(packed: bytes, hidden: tuple[int, ...]) -> str:
     """The program-cache key: SHA-256 of the block sizes and the packed std140 weight bytes."""
     h = hashlib.sha256(repr(tuple(glsl.block_defines(hidden).values())).encode())
@@ -98,7 +122,8 @@ class GLRenderer:
         self.info["GL_VERSION"] = str(self.ctx.info.get("GL_VERSION", ""))
         self._quad = self.ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
         self._programs: dict[tuple, tuple] = {}
-        self._targets: dict[int, object] = {}
+        self._targets: dict[tuple[int, bool], object] = {}
+        self._finish = _gl_finish_without_gil()
         self._ubo = None
         self.baked_programs = int(baked_programs)
         self.bake_after_pixels = int(bake_after_pixels)
@@ -119,34 +144,51 @@ class GLRenderer:
             self._programs[key] = (prog, vao)
         return self._programs[key]
 
-    def _target(self, size: int):
-        if size not in self._targets:
+    def _target(self, size: int, display: bool):
+        """The framebuffer of a size: RGBA32F for linear radiance, RGBA8 for display values."""
+        key = (size, display)
+        if key not in self._targets:
+            tex = self.ctx.texture((size, size), 4, dtype="f1" if display else "f4")
+            fbo = self.ctx.framebuffer(color_attachments=[tex])  # before the release below
             if len(self._targets) > 8:  # keep a few sizes around
-                for fbo in self._targets.values():
-                    fbo.release()
+                for old in self._targets.values():
+                    old.color_attachments[0].release()
+                    old.release()
                 self._targets.clear()
-            tex = self.ctx.texture((size, size), 4, dtype="f4")
-            self._targets[size] = self.ctx.framebuffer(color_attachments=[tex])
-        return self._targets[size]
+            self._targets[key] = fbo
+        return self._targets[key]
 
-    def _draw(self, prog, vao, params: RenderParams) -> np.ndarray:
+    def _draw(self, prog, vao, params: RenderParams, display: bool = False) -> np.ndarray:
         prog["size"].value = float(params.size)
         prog["light_dir"].value = params.light_dir()
         prog["exposure"].value = float(params.exposure)
-        fbo = self._target(params.size)
+        if "display" in prog:
+            prog["display"].value = bool(display)
+        elif display:
+            raise ValueError("this program has no display mapping")
+        fbo = self._target(params.size, display)
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         vao.render(self.mgl.TRIANGLE_STRIP)
-        raw = fbo.read(components=3, dtype="f4")  # RGB: the copy below moves whole rows
-        img = np.frombuffer(raw, dtype=np.float32).reshape(params.size, params.size, 3)
+        if self._finish is not None:
+            self._finish()  # the frame is drawn without the GIL held (module docstring)
+        dtype = "f1" if display else "f4"
+        raw = fbo.read(components=3, dtype=dtype)  # RGB: the copy below moves whole rows
+        img = np.frombuffer(raw, dtype=np.uint8 if display else np.float32)
+        img = img.reshape(params.size, params.size, 3)
         return img[::-1].copy()  # bottom-up GL rows -> row 0 at the top (a writable copy)
 
     def render_nbrdf(
-        self, weights: NetworkWeights, params: RenderParams, program: str = "auto"
+        self,
+        weights: NetworkWeights,
+        params: RenderParams,
+        program: str = "auto",
+        display: bool = False,
     ) -> np.ndarray:
-        """(size, size, 3) float32 linear radiance of the NBRDF sphere. ``program``: "auto" (the
-        cache policy of the module docstring), "uniform" or "baked" (force one; "baked"
-        compiles the material's program if it is not cached)."""
+        """(size, size, 3) float32 linear radiance of the NBRDF sphere, or with ``display`` its
+        uint8 display values (``shaders.DISPLAY_MAP``). ``program``: "auto" (the cache policy of
+        the module docstring), "uniform" or "baked" (force one; "baked" compiles the
+        material's program if it is not cached)."""
         packed = glsl.pack_ubo(weights)
         key = weights_key(packed, weights.hidden)
         if program == "auto":
@@ -164,7 +206,7 @@ class GLRenderer:
             self.stats["uniform_draws"] += 1
         if "anisotropic" in prog:
             prog["anisotropic"].value = bool(weights.anisotropic)
-        return self._draw(prog, vao, params)
+        return self._draw(prog, vao, params, display)
 
     def _choose(self, key: str, pixels: int) -> str:
         """The cache policy: "baked" when the material's program is cached or it has drawn
@@ -234,9 +276,15 @@ class GLRenderer:
             vao.render(self.mgl.TRIANGLE_STRIP)
             res = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
         finally:
+            self._unbind()
             for obj in (fbo, out, tex, *((vao, prog) if baked else ())):
                 obj.release()
         return res.reshape(n, 4)[:, :3].copy()
+
+    def _unbind(self) -> None:
+        """Bind a framebuffer that stays (before releasing a one-off one): moderngl re-binds
+        the bound framebuffer after creating the next, an error if it was released."""
+        self._target(1, True).use()
 
     def _ubo_write(self, data: bytes) -> None:
         if self._ubo is None or self._ubo.size != len(data):
@@ -246,13 +294,35 @@ class GLRenderer:
         self._ubo.write(data)
         self._ubo.bind_to_uniform_block(0)
 
-    def render_ggx(self, ggx: GGXParams, params: RenderParams) -> np.ndarray:
-        """(size, size, 3) float32 linear radiance of the analytic GGX sphere."""
+    def render_ggx(self, ggx: GGXParams, params: RenderParams, display: bool = False) -> np.ndarray:
+        """(size, size, 3) float32 linear radiance of the analytic GGX sphere (uint8 display
+        values with ``display``)."""
         prog, vao = self._program(("ggx",), shaders.ggx_fragment())
         prog["alpha"].value = float(ggx.alpha)
         prog["kd"].value = tuple(map(float, ggx.kd))
         prog["ks"].value = tuple(map(float, ggx.ks))
-        return self._draw(prog, vao, params)
+        return self._draw(prog, vao, params, display)
+
+    def display_values(self, linear: np.ndarray) -> np.ndarray:
+        """(H, W, 3) linear values -> (H, W, 3) uint8 through the fragment shader's
+        ``display_map`` (tests: the GLSL mapping equals ``to_display_u8``)."""
+        h, w, _ = linear.shape
+        prog, vao = self._program(("display",), shaders.display_fragment())
+        src = self.ctx.texture((w, h), 3, np.ascontiguousarray(linear, "f4").tobytes(), dtype="f4")
+        src.filter = (self.mgl.NEAREST, self.mgl.NEAREST)
+        out = self.ctx.texture((w, h), 4, dtype="f1")
+        fbo = self.ctx.framebuffer(color_attachments=[out])
+        try:
+            src.use(0)
+            prog["values"].value = 0
+            fbo.use()
+            vao.render(self.mgl.TRIANGLE_STRIP)
+            raw = fbo.read(components=3, dtype="f1")
+        finally:
+            self._unbind()
+            for obj in (fbo, out, src):
+                obj.release()
+        return np.frombuffer(raw, dtype=np.uint8).reshape(h, w, 3).copy()
 
     def finish(self) -> None:
         self.ctx.finish()

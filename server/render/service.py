@@ -6,6 +6,7 @@ bake policy: ``server.render.gl``)."""
 
 from __future__ import annotations
 
+import asyncio
 import hashlib
 import io
 import struct
@@ -20,6 +21,11 @@ import numpy as np
 from server.render.gl import BAKE_AFTER_PIXELS, BAKED_PROGRAMS, GGXParams, GLRenderer, RenderParams
 from server.services.errors import Unavailable
 from training.weights import NetworkWeights
+
+try:  # ISA-L's deflate: the same zlib stream format, about 4x faster than zlib at level 1 here
+    from isal import isal_zlib as _deflate
+except ImportError:  # pragma: no cover - isal is a dependency; zlib where it has no wheel
+    _deflate = zlib
 
 
 def to_display_u8(linear: np.ndarray, gamma: float = 2.2) -> np.ndarray:
@@ -36,11 +42,14 @@ def _png_chunk(tag: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
 
 
-def encode_png(linear: np.ndarray) -> bytes:
-    """8-bit RGB PNG of ``to_display_u8(linear)``, written directly: filter type 0 (none) on
-    every row, zlib level 1. For these sphere renders that is smaller than PIL's adaptive
-    filters at level 1 (20 vs 23 kB at 256 px) and about 3x faster (0.7 vs 2.4 ms)."""
-    u8 = to_display_u8(linear)
+def encode_png(image: np.ndarray) -> bytes:
+    """8-bit RGB PNG of a uint8 (H, W, 3) image (display values, as the renderer's
+    ``display=True`` reads them back) or of ``to_display_u8`` of a float one (linear), written
+    directly: filter type 0 (none) on every row, deflate level 1 (ISA-L's, ``isal``; zlib's
+    where it is missing). For these sphere renders that is as small as zlib level 1 and
+    smaller than PIL's adaptive filters (about 21 vs 23 kB at 256 px), and the deflate takes
+    about 0.25 ms (zlib level 1: 1.1 ms, PIL: 2.4 ms)."""
+    u8 = image if image.dtype == np.uint8 else to_display_u8(image)
     h, w, _ = u8.shape
     rows = np.zeros((h, 1 + 3 * w), dtype=np.uint8)  # leading 0 per row: filter type none
     rows[:, 1:] = u8.reshape(h, 3 * w)
@@ -49,7 +58,7 @@ def encode_png(linear: np.ndarray) -> bytes:
         [
             b"\x89PNG\r\n\x1a\n",
             _png_chunk(b"IHDR", header),
-            _png_chunk(b"IDAT", zlib.compress(rows.tobytes(), 1)),
+            _png_chunk(b"IDAT", _deflate.compress(rows.tobytes(), 1)),
             _png_chunk(b"IEND", b""),
         ]
     )
@@ -113,21 +122,49 @@ class RenderService:
             raise Unavailable(f"no GL context for renders ({self.error})")
         return self._pool.submit(fn, *args).result()
 
-    def _cached(self, key: str, fn, *args) -> np.ndarray:
-        if self.cache_items > 0:
-            with self._lock:
-                if key in self._cache:
-                    self._cache.move_to_end(key)
-                    self.hits += 1
-                    return self._cache[key]
-        img = self._run(fn, *args)
+    async def _run_async(self, fn) -> np.ndarray:
+        """``fn()`` on the GL thread, awaited on the event loop (no thread-pool thread)."""
+        if self.renderer is None:
+            raise Unavailable(f"no GL context for renders ({self.error})")
+        return await asyncio.wrap_future(self._pool.submit(fn))
+
+    def _cache_get(self, key: str) -> np.ndarray | None:
+        with self._lock:
+            img = self._cache.get(key)
+            if img is not None:
+                self._cache.move_to_end(key)
+                self.hits += 1
+            return img
+
+    def _cache_put(self, key: str, img: np.ndarray) -> None:
         img.setflags(write=False)
-        if self.cache_items > 0:
-            with self._lock:
-                self.misses += 1
-                self._cache[key] = img
-                while len(self._cache) > self.cache_items:
-                    self._cache.popitem(last=False)
+        with self._lock:
+            self.misses += 1
+            self._cache[key] = img
+            while len(self._cache) > self.cache_items:
+                self._cache.popitem(last=False)
+
+    def _cached(self, key, fn) -> np.ndarray:
+        """``fn()`` on the GL thread, through the image cache; ``key``: a function making the
+        cache key (not computed when the cache is off)."""
+        if self.cache_items <= 0:
+            return self._run(fn)
+        key = key()
+        img = self._cache_get(key)
+        if img is None:
+            img = self._run(fn)
+            self._cache_put(key, img)
+        return img
+
+    async def _cached_async(self, key, fn) -> np.ndarray:
+        """``_cached`` for ``async def`` routes."""
+        if self.cache_items <= 0:
+            return await self._run_async(fn)
+        key = key()
+        img = self._cache_get(key)
+        if img is None:
+            img = await self._run_async(fn)
+            self._cache_put(key, img)
         return img
 
     def renderer_call(
@@ -141,15 +178,41 @@ class RenderService:
         """The renderer's program-cache counters (None without a GL context)."""
         return self.renderer.program_cache() if self.renderer is not None else None
 
-    def nbrdf(self, weights: NetworkWeights, params: RenderParams) -> np.ndarray:
-        """(size, size, 3) float32 linear radiance; cached by weights and parameters."""
-        payload = weights.flat().tobytes() + repr((weights.hidden, weights.anisotropic)).encode()
-        key = cache_key("nbrdf", payload, params)
-        return self._cached(key, lambda: self.renderer.render_nbrdf(weights, params))
+    def _nbrdf_job(self, weights: NetworkWeights, params: RenderParams, display: bool):
+        def key() -> str:
+            meta = repr((weights.hidden, weights.anisotropic)).encode()
+            kind = "nbrdf-display" if display else "nbrdf"
+            return cache_key(kind, weights.flat().tobytes() + meta, params)
 
-    def ggx(self, ggx: GGXParams, params: RenderParams) -> np.ndarray:
-        key = cache_key("ggx", repr(ggx).encode(), params)
-        return self._cached(key, lambda: self.renderer.render_ggx(ggx, params))
+        return key, lambda: self.renderer.render_nbrdf(weights, params, "auto", display)
+
+    def _ggx_job(self, ggx: GGXParams, params: RenderParams, display: bool):
+        def key() -> str:
+            return cache_key("ggx-display" if display else "ggx", repr(ggx).encode(), params)
+
+        return key, lambda: self.renderer.render_ggx(ggx, params, display)
+
+    def nbrdf(
+        self, weights: NetworkWeights, params: RenderParams, display: bool = False
+    ) -> np.ndarray:
+        """(size, size, 3) float32 linear radiance, or with ``display`` the uint8 display values
+        mapped in the shader (what a PNG holds); cached by weights, parameters and output."""
+        return self._cached(*self._nbrdf_job(weights, params, display))
+
+    async def nbrdf_async(
+        self, weights: NetworkWeights, params: RenderParams, display: bool = False
+    ) -> np.ndarray:
+        """``nbrdf`` awaited on the event loop (the render routes)."""
+        return await self._cached_async(*self._nbrdf_job(weights, params, display))
+
+    def ggx(self, ggx: GGXParams, params: RenderParams, display: bool = False) -> np.ndarray:
+        """The analytic GGX sphere, as ``nbrdf``."""
+        return self._cached(*self._ggx_job(ggx, params, display))
+
+    async def ggx_async(
+        self, ggx: GGXParams, params: RenderParams, display: bool = False
+    ) -> np.ndarray:
+        return await self._cached_async(*self._ggx_job(ggx, params, display))
 
     def close(self) -> None:
         if self.renderer is not None:

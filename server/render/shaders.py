@@ -6,7 +6,10 @@ size - 1 - i + 0.5), so x = gl_FragCoord.x / size * 2 - 1 and y = gl_FragCoord.y
 the read-back rows (bottom first) are flipped to put row 0 at the top.
 Shading frame: n = (x, y, sqrt(1 - r^2)), t = normalize(X - (X.n) n) with X = +x (+y where
 |n.x| > 1 - 1e-6), b = n x t; local w = (w.t, w.b, w.n). Camera +z; light l from the uniform.
-Output: linear radiance f_r(wi, wo) max(wi.z, 0) * exposure in an RGBA32F target, 0 outside.
+Output: linear radiance L = f_r(wi, wo) max(wi.z, 0) * exposure in an RGBA32F target, 0
+outside; or, with the ``display`` uniform set, the PNG's display value
+round(255 clip(L, 0, 1)^(1/2.2)) / 255 (``DISPLAY_MAP``, the GLSL of
+``server.render.service.to_display_u8``) for an RGBA8 target, read back as 8-bit RGB.
 
 The material is a function ``vec3 material_fr(vec3 wi, vec3 wo)``: the NBRDF from the one
 shared GLSL source (``training.glsl``) or analytic GGX (``training.analytic.ggx_fr``), so the
@@ -22,10 +25,22 @@ in vec2 pos;
 void main() { gl_Position = vec4(pos, 0.0, 1.0); }
 """
 
-SPHERE_MAIN = """
+DISPLAY_MAP = """
+// round(255 clip(L, 0, 1)^(1/2.2)) / 255, NaN -> 0, +Inf -> 1: server.render.service's
+// to_display_u8. Exactly k / 255, so an RGBA8 target stores k. Exponent: float32(1 / 2.2).
+vec3 display_map(vec3 L) {
+    vec3 v = mix(clamp(L, 0.0, 1.0), vec3(0.0), isnan(L));
+    return floor(255.0 * pow(v, vec3(0.4545454545454545)) + 0.5) / 255.0;
+}
+"""
+
+SPHERE_MAIN = (
+    DISPLAY_MAP
+    + """
 uniform float size;        // image edge in pixels
 uniform vec3 light_dir;    // world, unit, towards the light
 uniform float exposure;
+uniform bool display;      // false: linear radiance (RGBA32F); true: display values (RGBA8)
 out vec4 color;
 void main() {
     vec2 p = gl_FragCoord.xy / size * 2.0 - 1.0;
@@ -38,9 +53,11 @@ void main() {
     vec3 wi = vec3(dot(light_dir, t), dot(light_dir, b), dot(light_dir, n));
     vec3 wo = vec3(t.z, b.z, n.z);  // view direction +z in the local frame
     if (wi.z <= 0.0) { color = vec4(0.0, 0.0, 0.0, 1.0); return; }
-    color = vec4(material_fr(wi, wo) * wi.z * exposure, 1.0);
+    vec3 L = material_fr(wi, wo) * wi.z * exposure;
+    color = vec4(display ? display_map(L) : L, 1.0);
 }
 """
+)
 
 NBRDF_MATERIAL = """
 uniform bool anisotropic;
@@ -66,6 +83,12 @@ vec3 material_fr(vec3 wi, vec3 wo) {
 }
 """
 
+
+DISPLAY_TEST_MAIN = """
+uniform sampler2D values;  // RGB32F linear values, one texel per fragment
+out vec4 color;
+void main() { color = vec4(display_map(texelFetch(values, ivec2(gl_FragCoord.xy), 0).rgb), 1.0); }
+"""
 
 PAIRS_MAIN = """
 uniform sampler2D dirs;   // row 0: wi, row 1: wo (RGB32F), one column per direction pair
@@ -100,6 +123,11 @@ def nbrdf_fragment(hidden: tuple[int, ...], baked: bytes | None = None) -> str:
 
 def ggx_fragment() -> str:
     return glsl.header("gl330") + GGX_MATERIAL + SPHERE_MAIN
+
+
+def display_fragment() -> str:
+    """``display_map`` of a texture of linear values (tests: the GLSL equals ``to_display_u8``)."""
+    return glsl.header("gl330") + DISPLAY_MAP + DISPLAY_TEST_MAIN
 
 
 def vertex() -> str:

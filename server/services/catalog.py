@@ -116,6 +116,12 @@ class Catalog:
             pass
         raise NotFound(f"unknown material {name!r} ({len(self._static)} built-in materials)")
 
+    def loaded_weights(self, name: str) -> NetworkWeights | None:
+        """A built-in material's weights if they are in memory already (no file or database
+        access: for ``async def`` routes), else None."""
+        with self._lock:
+            return self._weights.get(name)
+
     def weights(self, name: str) -> NetworkWeights:
         """Original weights where present, else decoded (bundle) or saved."""
         e = self.entry(name)

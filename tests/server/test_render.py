@@ -268,3 +268,54 @@ def test_png_writer_decodes_to_the_display_values():
         png = Image.open(io.BytesIO(encode_png(lin)))
         assert png.mode == "RGB" and png.size == (shape[1], shape[0])
         np.testing.assert_array_equal(np.asarray(png), u8)
+        assert encode_png(u8) == encode_png(lin)  # uint8 input: the display values as they are
+
+
+def test_shader_display_mapping_equals_numpy(client):
+    """The fragment shader's ``display_map`` (PNG path: RGBA8 target read back as uint8) equals
+    ``to_display_u8`` within one level: on a dense sweep of [0, 1] (exact on all but about 1 in
+    10^5 values), at every level's rounding boundaries (where float32 pow differs in the last
+    bits: within one level), and on values outside [0, 1], NaN and +-Inf (exact)."""
+    from server.render.service import to_display_u8
+
+    renders = client.app.state.renders
+
+    def both(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        v = np.resize(values.astype(np.float32), (len(values) // 288 + 1) * 288)
+        v = v.reshape(-1, 96, 3)
+        gpu = renders._run(renders.renderer.display_values, v).astype(int)
+        return gpu, to_display_u8(v).astype(int)
+
+    gpu, cpu = both(np.linspace(0, 1, 100_000))
+    assert np.abs(gpu - cpu).max() <= 1 and (gpu == cpu).mean() > 0.9999
+    levels = (np.arange(256)[:, None] + np.linspace(-0.5, 0.5, 9)[None]) / 255.0
+    gpu, cpu = both(levels.clip(0, 1).ravel() ** 2.2)
+    assert np.abs(gpu - cpu).max() <= 1
+    extra = [np.nan, np.inf, -np.inf, -1.0, -1e-30, 0.0, 1e-30, 1e-7, 1.0, 1.0 + 1e-6, 2.0, 1e30]
+    special = np.array(extra, dtype=np.float32).reshape(1, -1, 1).repeat(3, axis=2)
+    got = renders._run(renders.renderer.display_values, special)[0, :, 0].tolist()
+    assert got == to_display_u8(special)[0, :, 0].tolist()
+    assert got == [0, 255, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255]
+
+
+@pytest.mark.parametrize("program", ["uniform", "baked"])
+def test_png_render_equals_numpy_mapping_of_the_linear_render(client, program):
+    """The PNG path (display values from the shader) against ``to_display_u8`` of the linear
+    (npy) render of the same frame: within one level, exact on almost every pixel."""
+    from server.render.gl import GGXParams, RenderParams
+    from server.render.service import to_display_u8
+
+    renders = client.app.state.renders
+    w = client.app.state.catalog.weights("gold-metallic-paint")
+    p = RenderParams(size=64, light_theta=35.0, light_phi=20.0, exposure=1.5)
+    r = renders.renderer
+    linear = renders._run(r.render_nbrdf, w, p, program, False)
+    shown = renders._run(r.render_nbrdf, w, p, program, True)
+    assert shown.dtype == np.uint8 and shown.shape == (64, 64, 3)
+    diff = np.abs(shown.astype(int) - to_display_u8(linear).astype(int))
+    assert diff.max() <= 1 and (diff == 0).mean() > 0.99
+    assert shown.max() > 100 and shown[0, 0].tolist() == [0, 0, 0]
+    g = GGXParams(alpha=0.08, kd=(0.5, 0.2, 0.1), ks=(0.04, 0.04, 0.04))
+    ggx = renders._run(r.render_ggx, g, p, True).astype(int)
+    ggx_lin = to_display_u8(renders._run(r.render_ggx, g, p, False)).astype(int)
+    assert np.abs(ggx - ggx_lin).max() <= 1

@@ -1,7 +1,14 @@
 """GET/POST /api/render: a sphere under one directional light, rendered by moderngl on the
 headless EGL context with the shared GLSL MLP (frame in ``server.render.shaders``).
 
-PNG: round(255 clip(L, 0, 1)^(1/2.2)); ``format=npy``: the linear float32 (size, size, 3) image.
+PNG: round(255 clip(L, 0, 1)^(1/2.2)), mapped in the fragment shader; ``format=npy``: the
+linear float32 (size, size, 3) image.
+
+The routes are ``async def``: they await the GL thread's result on the event loop instead of
+blocking a thread-pool thread on it. What could block or must match the other routes bit for
+bit (weights read from disk or the saved-materials database, a latent's decode: see
+``_body_weights``) runs in the thread pool; a warm GET (weights in memory) needs no thread but
+the GL one. PNG encoding runs on the loop (zlib releases the GIL).
 """
 
 from __future__ import annotations
@@ -9,6 +16,7 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Query, Response
+from starlette.concurrency import run_in_threadpool
 
 from server.api.deps import CatalogDep, LatentDep, RenderDep, SettingsDep
 from server.api.schemas import RenderIn
@@ -44,6 +52,7 @@ def _check_gl(w: NetworkWeights) -> NetworkWeights:
 
 
 def _reply(img, fmt: str, name: str) -> Response:
+    """``img``: the linear float image for npy, the uint8 display values for png."""
     if fmt == "npy":
         return Response(
             encode_npy(img),
@@ -59,8 +68,13 @@ Phi = Annotated[float, Query(ge=-360, le=360, allow_inf_nan=False, description="
 Exposure = Annotated[float, Query(ge=0, le=1e6, allow_inf_nan=False)]
 
 
+async def _weights(catalog, name: str) -> NetworkWeights:
+    w = catalog.loaded_weights(name)
+    return w if w is not None else await run_in_threadpool(catalog.weights, name)
+
+
 @router.get("/render", responses=IMAGE, response_class=Response)
-def render_get(
+async def render_get(
     catalog: CatalogDep,
     renders: RenderDep,
     settings: SettingsDep,
@@ -84,13 +98,15 @@ def render_get(
         if not isinstance(brdf, GGX):
             raise Invalid(f"the GL renderer draws analytic ggx only, got {brdf.model}")
         ggx = GGXParams(alpha=brdf.alpha, kd=tuple(brdf.kd), ks=tuple(brdf.ks))
-        return _reply(renders.ggx(ggx, params), format, "ggx")
-    w = _check_gl(catalog.weights(material))
-    return _reply(renders.nbrdf(w, params), format, material)
+        img = await renders.ggx_async(ggx, params, display=format == "png")
+        return _reply(img, format, "ggx")
+    w = _check_gl(await _weights(catalog, material))
+    img = await renders.nbrdf_async(w, params, display=format == "png")
+    return _reply(img, format, material)
 
 
 @router.post("/render", responses=IMAGE, response_class=Response)
-def render_post(
+async def render_post(
     body: RenderIn,
     catalog: CatalogDep,
     latent: LatentDep,
@@ -102,10 +118,17 @@ def render_post(
     if len(given) != 1:
         raise Invalid(f"give exactly one of latent, weights, material (got {given or 'none'})")
     params = _params(settings, body.size, body.light_theta, body.light_phi, body.exposure)
+    w = await run_in_threadpool(_body_weights, body, catalog, latent)
+    img = await renders.nbrdf_async(_check_gl(w), params, display=body.format == "png")
+    return _reply(img, body.format, w.name or "render")
+
+
+def _body_weights(body: RenderIn, catalog, latent) -> NetworkWeights:
+    """The weights of a POST body. In the thread pool, like ``POST /api/decode``: torch's
+    results can differ in the last bit between threads (its per-thread thread settings), and
+    a latent must decode to the weights ``/api/decode`` returns."""
     if body.latent is not None:
-        w = latent.decode(check_latent(latent.bundle, body.latent)[None])[0]
-    elif body.weights is not None:
-        w = nbrdf_json.from_document(body.weights, where="weights")
-    else:
-        w = catalog.weights(body.material)
-    return _reply(renders.nbrdf(_check_gl(w), params), body.format, w.name or "render")
+        return latent.decode(check_latent(latent.bundle, body.latent)[None])[0]
+    if body.weights is not None:
+        return nbrdf_json.from_document(body.weights, where="weights")
+    return catalog.weights(body.material)

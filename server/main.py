@@ -118,7 +118,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     app.state.settings = settings
-    app.dependency_overrides[get_settings] = lambda: settings
     install_error_handlers(app)
     for module in (health, materials, latent, embedding, importance, render, library, lod):
         app.include_router(module.router, prefix="/api")

@@ -16,6 +16,7 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
+from server.api.fast_render import RenderFastPath
 from server.api.routes import embedding, health, importance, latent, library, lod, materials, render
 from server.errors import BodyLimitMiddleware, install_error_handlers
 from server.render.service import RenderService
@@ -140,6 +141,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if web.is_dir():
         app.mount("/", StaticFiles(directory=web, html=True), name="web")
 
+    app.state.render_fast_path = {"answered": 0}
+    app.add_middleware(RenderFastPath)  # innermost: logged and body-limited like the route
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(RequestLogMiddleware)
     return app

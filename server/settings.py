@@ -1,7 +1,7 @@
 """Server settings from the environment (``NBRDF_`` prefix), e.g. ``NBRDF_DATA_DIR=/data``.
 
 ``get_settings()`` is cached; tests build their own ``Settings(...)`` and pass it to
-``create_app(settings)`` (or override the dependency with ``app.dependency_overrides``).
+``create_app(settings)`` (routes read it from ``app.state.settings``).
 """
 
 from __future__ import annotations
@@ -49,6 +49,9 @@ class Settings(BaseSettings):
     """request bodies larger than this are rejected with 413"""
     max_batch: int = Field(64, ge=1)
     """most materials one generate / interpolate request may produce"""
+    render_fast_path: bool = True
+    """answer warm ``GET /api/render`` requests before FastAPI's routing (same answers;
+    ``server.api.fast_render``)"""
     gl: bool = True
     """create the headless EGL context (False: render endpoints answer 503)"""
     torch_threads: int = Field(1, ge=0)

@@ -319,3 +319,53 @@ def test_png_render_equals_numpy_mapping_of_the_linear_render(client, program):
     ggx = renders._run(r.render_ggx, g, p, True).astype(int)
     ggx_lin = to_display_u8(renders._run(r.render_ggx, g, p, False)).astype(int)
     assert np.abs(ggx - ggx_lin).max() <= 1
+
+
+FAST = [
+    "material=chrome&size=32&light_theta=30.5&light_phi=-20&exposure=1.5",
+    "material=chrome&size=32&light_theta=30.5&light_phi=-20&exposure=1.5&format=npy",
+    "material=blue-acrylic&size=16",
+    "analytic=ggx:alpha=0.2,kd=0.5/0.2/0.1&size=24&format=png",
+]
+ROUTE = [  # not answered by the fast path: the route validates (or accepts) them as always
+    "material=chrome&size=5000",
+    "material=chrome&size=0",
+    "material=chrome&size=+32",
+    "material=chrome&size=32&size=24",
+    "material=chrome&light_theta=nan",
+    "material=chrome&light_theta=1e1&size=16",
+    "material=chrome&size=16&foo=1",
+    "material=chrome&format=jpg",
+    "material=unobtainium",
+    "analytic=lambert",
+    "analytic=ggx:alpha=-1",
+    "size=32",
+]
+
+
+def test_render_fast_path_answers_as_the_route(client):
+    """``server.api.fast_render`` answers the warm queries it takes with the route's response
+    (status, headers, bytes) and passes every other query to the route."""
+    settings = client.app.state.settings
+    count = client.app.state.render_fast_path
+    client.get("/api/render?material=chrome&size=8")  # loads the weights (a route request)
+    client.get("/api/render?material=blue-acrylic&size=8")
+
+    def both(query: str):
+        settings.render_fast_path = False
+        try:
+            route = client.get(f"/api/render?{query}")
+        finally:
+            settings.render_fast_path = True
+        before = count["answered"]
+        fast = client.get(f"/api/render?{query}")
+        return route, fast, count["answered"] - before
+
+    for query in FAST + ROUTE:
+        route, fast, answered = both(query)
+        assert answered == (query in FAST), query
+        assert fast.status_code == route.status_code, query
+        assert fast.content == route.content, query
+        for h in ("content-type", "content-length", "content-disposition"):
+            assert fast.headers.get(h) == route.headers.get(h), (query, h)
+    assert both(FAST[0])[0].status_code == 200

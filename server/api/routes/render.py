@@ -42,8 +42,23 @@ def _params(settings: Settings, size: int, theta: float, phi: float, exposure: f
     return RenderParams(size=size, light_theta=theta, light_phi=phi, exposure=exposure)
 
 
+def gl_drawable(w: NetworkWeights) -> bool:
+    return len(w.hidden) == 2 and max(w.hidden) <= MAX_GL_WIDTH
+
+
+def ggx_params(spec: str) -> GGXParams:
+    """``analytic=`` -> GGXParams; Invalid for a bad spec or another model."""
+    try:
+        brdf = parse_spec(spec)
+    except ValueError as e:
+        raise Invalid(str(e)) from None
+    if not isinstance(brdf, GGX):
+        raise Invalid(f"the GL renderer draws analytic ggx only, got {brdf.model}")
+    return GGXParams(alpha=brdf.alpha, kd=tuple(brdf.kd), ks=tuple(brdf.ks))
+
+
 def _check_gl(w: NetworkWeights) -> NetworkWeights:
-    if len(w.hidden) != 2 or max(w.hidden) > MAX_GL_WIDTH:
+    if not gl_drawable(w):
         raise Invalid(
             f"the GL renderer takes two hidden layers of at most {MAX_GL_WIDTH} units, "
             f"got hidden {list(w.hidden)}"
@@ -51,7 +66,7 @@ def _check_gl(w: NetworkWeights) -> NetworkWeights:
     return w
 
 
-def _reply(img, fmt: str, name: str) -> Response:
+def reply(img, fmt: str, name: str) -> Response:
     """``img``: the linear float image for npy, the uint8 display values for png."""
     if fmt == "npy":
         return Response(
@@ -86,23 +101,18 @@ async def render_get(
     exposure: Exposure = 1.0,
     format: Literal["png", "npy"] = "png",
 ) -> Response:
-    """Render a material of the catalog (``material``) or an analytic GGX (``analytic``)."""
+    """Render a material of the catalog (``material``) or an analytic GGX (``analytic``).
+    Warm requests are usually answered before this, with the same result, by
+    ``server.api.fast_render``."""
     params = _params(settings, size, light_theta, light_phi, exposure)
     if (material is None) == (analytic is None):
         raise Invalid("give exactly one of material= or analytic=")
     if analytic is not None:
-        try:
-            brdf = parse_spec(analytic)
-        except ValueError as e:
-            raise Invalid(str(e)) from None
-        if not isinstance(brdf, GGX):
-            raise Invalid(f"the GL renderer draws analytic ggx only, got {brdf.model}")
-        ggx = GGXParams(alpha=brdf.alpha, kd=tuple(brdf.kd), ks=tuple(brdf.ks))
-        img = await renders.ggx_async(ggx, params, display=format == "png")
-        return _reply(img, format, "ggx")
+        img = await renders.ggx_async(ggx_params(analytic), params, display=format == "png")
+        return reply(img, format, "ggx")
     w = _check_gl(await _weights(catalog, material))
     img = await renders.nbrdf_async(w, params, display=format == "png")
-    return _reply(img, format, material)
+    return reply(img, format, material)
 
 
 @router.post("/render", responses=IMAGE, response_class=Response)
@@ -120,7 +130,7 @@ async def render_post(
     params = _params(settings, body.size, body.light_theta, body.light_phi, body.exposure)
     w = await run_in_threadpool(_body_weights, body, catalog, latent)
     img = await renders.nbrdf_async(_check_gl(w), params, display=body.format == "png")
-    return _reply(img, body.format, w.name or "render")
+    return reply(img, body.format, w.name or "render")
 
 
 def _body_weights(body: RenderIn, catalog, latent) -> NetworkWeights:

@@ -125,6 +125,8 @@ def tiny_config(**kw) -> AEConfig:
         encoder_hidden=(32,),
         decoder_hidden=(32,),
         render_size=16,
+        highlight_patch=8,  # the default's path, small: a window of a 64 px render
+        highlight_patch_render_size=64,
         epochs=20,
         batch_size=12,
         lr=3e-3,

@@ -94,12 +94,23 @@ def test_patch_tells_sharp_lobes_apart_where_the_64px_view_barely_does():
     assert patch_mse > 20 * main_mse
 
 
+def test_models_saved_before_the_patch_load_without_it(tmp_path):
+    from training.autoencoder.train import build_model, load_model, save_model
+
+    cfg = AEConfig(latent_dim=4, encoder_hidden=(8,), decoder_hidden=(8,), n_probes=16)
+    save_model(build_model(cfg), cfg, tmp_path / "new.pt")
+    assert load_model(tmp_path / "new.pt")[1].highlight_patch == 48
+    blob = torch.load(tmp_path / "new.pt", weights_only=True)
+    blob["config"] = {k: v for k, v in blob["config"].items() if not k.startswith("highlight")}
+    torch.save(blob, tmp_path / "old.pt")
+    assert load_model(tmp_path / "old.pt")[1].highlight_patch == 0
+
+
 def test_config_carries_the_patch_to_the_refinement_and_validates():
     cfg = AEConfig(highlight_patch=48, highlight_patch_weight=0.1)
     cfg.validate()
     assert AEConfig.from_dict(cfg.to_dict()) == cfg
-    old = {k: v for k, v in cfg.to_dict().items() if not k.startswith("highlight")}
-    assert AEConfig.from_dict(old).highlight_patch == 0  # models saved before the patch
+    assert AEConfig().highlight_patch == 48  # the shipped model's loss is the default
 
     class Prior:
         train_max_distance = 6.0

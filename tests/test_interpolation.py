@@ -32,7 +32,11 @@ def test_interpolate_pair_endpoints(released_dir):
     assert flats.shape == (4, 675) and imgs.shape == (4, 64, 64, 3)
     np.testing.assert_allclose(flats[0], a) and np.testing.assert_allclose(flats[-1], b)
     lat_flats = res["latent"][0]
-    np.testing.assert_allclose(lat_flats[0], bundle.decode(bundle.encode(a[None]))[0], atol=1e-5)
+    # encoded as one batch, as interpolate_pair does (the refinement's float rounding depends
+    # on the batch: alone, a's refined network differs by up to about 1e-4 relative)
+    start = bundle.decode(bundle.encode(np.stack([a, b]))[:1])[0]
+    np.testing.assert_allclose(lat_flats[0], start, atol=1e-5)
+    np.testing.assert_allclose(lat_flats[0], bundle.decode(bundle.encode(a[None]))[0], atol=1e-3)
     assert len(sm["steps"]) == 3 and sm["max"] > 0
     np.testing.assert_allclose(res["latent"][1][-1], display_images(lat_flats[-1:])[0], atol=1e-6)
 

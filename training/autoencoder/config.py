@@ -44,14 +44,15 @@ class AEConfig:
     """directional light inclination for the image loss (paper: 45 degrees, non-frontal)"""
     extra_light_phis_deg: tuple[float, ...] = ()
     """additional light azimuths (same inclination) rendered in the loss; empty = paper"""
-    highlight_patch: int = 0
+    highlight_patch: int = 48
     """side in pixels of the highlight patch added to the image loss (0 = off, the paper):
     a window of a ``highlight_patch_render_size`` px render around the mirror highlight
     (``training.autoencoder.metrics.LitPixelLoss``), so the loss sees lobes narrower than a
-    64 px pixel"""
+    64 px pixel. Without it no decoded network has a Blinn-Phong exponent above about 475
+    (``benchmarks/is_decoded_labels.py``; docs/benchmarks.md, section Autoencoder)"""
     highlight_patch_render_size: int = 512
     """sphere image side of the render the highlight patch is cut from"""
-    highlight_patch_weight: float = 1.0
+    highlight_patch_weight: float = 0.1
     """weight of the highlight patch's (relative) MSE against the main view's"""
     epochs: int = 400
     """passes over the augmented training set"""

@@ -56,6 +56,7 @@ def load_model(path: Path) -> tuple[NBRDFAutoencoder, AEConfig]:
         conf.setdefault("canonical", False)  # checkpoints from before the canonical form
         conf.setdefault("encoder_input", "weights")  # ... and from before the probe encoder
         conf.setdefault("relative_loss", False)
+        conf.setdefault("highlight_patch", 0)  # ... and from before the highlight patch
         cfg = AEConfig.from_dict(conf)
         model = build_model(cfg)
         state = dict(blob["state_dict"])

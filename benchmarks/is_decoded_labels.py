@@ -36,18 +36,19 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", type=Path, default=RESULTS / "is_decoded_labels.json")
+    ap.add_argument("--bundle-dir", type=Path, default=None, help="default: the shipped bundle")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
 
     labels = load_labels()
     split = load_split()
-    bundle = load_bundle()
+    bundle = load_bundle(args.bundle_dir)
     rows = []
     for part in ("train", "test"):
         names = [n for n in split[part] if n in labels]
         z = np.stack([np.asarray(bundle.material(n).latent, np.float32) for n in names])
         decoded = bundle.decode(z).astype(np.float64)
-        bar = tqdm(total=len(names), desc=f"labels of decoded {part}", leave=False)
+        bar = tqdm(total=len(names), desc=f"labels of decoded {part}", leave=False, disable=None)
         fitted = {}
         for s in range(0, len(names), 10):  # chunks keep the view set's memory small
             part_names = names[s : s + 10]
@@ -84,7 +85,9 @@ def main() -> None:
         }
 
     doc = {
-        "command": "python benchmarks/is_decoded_labels.py",
+        "command": "python benchmarks/is_decoded_labels.py"
+        + (f" --bundle-dir {args.bundle_dir}" if args.bundle_dir else ""),
+        "bundle": str(args.bundle_dir or "default"),
         "bundle_latents": "refined (the bundle's own)",
         "label_config": LabelConfig().to_dict(),
         "summary": {

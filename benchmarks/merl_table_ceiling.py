@@ -1,0 +1,78 @@
+"""How close can a refit from a MERL ``.binary`` get to its teacher? The table itself, scored
+against the teacher network it was tabulated from, under the MERL-proxy protocol of
+``nbrdf bench-fit merl`` (``training.evaluate``: 128 px sphere, directional lights at 0, 30, 60,
+80 deg and the environment; SSIM the mean of the 5 views).
+
+The refit only ever sees the table (interpolated lookups, phi_d folded into [0, pi] by the
+format's reciprocity), so the table's own score is what a faithful refit can reach; the
+released networks are not exactly reciprocal, and near-mirrors lose most in the tabulation.
+
+Usage: python benchmarks/merl_table_ceiling.py [NAMES ...]   (default: the proxy's 10 names)
+Writes benchmarks/results/fit_merl_table.json (about 5 s per material).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+PROXY_10 = (
+    "blue-acrylic",
+    "gold-metallic-paint",
+    "chrome-steel",
+    "white-fabric",
+    "red-plastic",
+    "pearl-paint",
+    "nickel",
+    "green-latex",
+    "two-layer-gold",
+    "black-obsidian",
+)
+
+
+def main() -> None:
+    from training.evaluate import evaluate
+    from training.evaluate.protocol import ProtocolConfig
+    from training.formats import keras_h5, merl
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("names", nargs="*", default=list(PROXY_10))
+    ap.add_argument("--data-dir", type=Path, default=Path("data"))
+    ap.add_argument("--out", type=Path, default=RESULTS / "fit_merl_table.json")
+    args = ap.parse_args()
+    refits = {}
+    refit_path = RESULTS / "fit_merl.json"
+    if refit_path.is_file():
+        refits = json.loads(refit_path.read_text()).get("materials", {})
+    rows = {}
+    for name in args.names:
+        teacher = keras_h5.read(args.data_dir / "nbrdf" / "merl" / f"{name}.h5")
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / f"{name}.binary"
+            merl.MerlTable.tabulate(teacher.fr, name=name).write(path)
+            table = merl.read(path)
+        s = evaluate(table, teacher, ProtocolConfig())["summary"]
+        rows[name] = {
+            "table_ssim": s["ssim"],
+            "table_ssim_directional": s["ssim_directional"],
+            "table_ssim_env": s["ssim_env"],
+            "table_mae": s["mae"],
+            "refit_ssim": refits.get(name, {}).get("ssim"),
+        }
+        print(f"{name:22s} table {s['ssim']:.4f}  refit {rows[name]['refit_ssim']}", flush=True)
+    doc = {
+        "command": "python benchmarks/merl_table_ceiling.py"
+        + ("" if tuple(args.names) == PROXY_10 else " " + " ".join(args.names)),
+        "protocol": ProtocolConfig().__dict__,
+        "materials": rows,
+        "table_below_0.995": sorted(n for n, r in rows.items() if r["table_ssim"] < 0.995),
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(doc, indent=1, default=str) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -18,19 +18,11 @@ import json
 import tempfile
 from pathlib import Path
 
+from training.fit.bench_merl import DEFAULT_MERL
+
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
-PROXY_10 = (
-    "blue-acrylic",
-    "gold-metallic-paint",
-    "chrome-steel",
-    "white-fabric",
-    "red-plastic",
-    "pearl-paint",
-    "nickel",
-    "green-latex",
-    "two-layer-gold",
-    "black-obsidian",
-)
+PROXY_10 = DEFAULT_MERL[:10]
+"""the 10 materials of the MERL-proxy runs in docs/benchmarks.md"""
 
 
 def main() -> None:

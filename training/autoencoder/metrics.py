@@ -11,6 +11,7 @@ channel_axis=-1, default 7 x 7 window).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -176,13 +177,15 @@ class LitPixelLoss:
         return self.per_material(pred, target, relative).mean()
 
 
+@functools.lru_cache(maxsize=8)
 def highlight_patch_inputs(
     patch: int, render_size: int, light_theta_deg: float, light_phi_deg: float = 0.0
 ) -> tuple[Tensor, Tensor]:
     """Network inputs (patch ** 2, 6) and cos theta_i (patch ** 2,) of the ``patch`` x ``patch``
     pixel window of a ``render_size`` px sphere render (``training.render`` geometry, camera on
     +z) centred on the pixel whose normal is the half vector of the light and the camera.
-    Pixels off the sphere or unlit get cos = 0 (radiance 0, like the background)."""
+    Pixels off the sphere or unlit get cos = 0 (radiance 0, like the background). Cached (the
+    geometry of a 512 px render takes about 60 ms): callers must not modify the tensors."""
     from training.conventions import directions_to_network_input
     from training.render import light_direction
 

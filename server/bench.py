@@ -16,6 +16,14 @@ Scenarios (render cache OFF in the server under test: no image is ever reused):
                uniform-block program) vs analytic GGX sphere, median wall time including
                read-back (goal <= 1.35, the paper's Mitsuba ratio)
   ratio_http   one client, GET /api/render 256 PNG of warm materials vs GGX (whole request)
+Load generators (``--client``, default ``lean``; every scenario above but ``ratio_http`` uses it):
+  lean         ``load_lean``: the keep-alive connections from ONE asyncio (uvloop) event loop
+               in this process, raw sockets, pre-built request bytes (~0.1 ms CPU per request)
+  httpx        ``load``: one ``httpx.Client`` per thread (~1.5-2 ms CPU per request, on the
+               same cores as the server)
+  The warm scenario also runs with the other one right after (``render256_httpx`` or
+  ``render256_lean``; ``--no-compare-clients`` skips it). Each scenario's ``all`` records
+  ``client`` and ``client_cpu_ms_per_request`` (this process's CPU time over its requests).
 The server's /api/health ``render_programs`` counters are recorded around both render scenarios
 (``programs``), e.g. to show that the cold one compiled nothing.
 """
@@ -134,6 +142,174 @@ def load(url: str, make_request, clients: int, duration: float, max_requests: in
     return out
 
 
+def _request_bytes(host: str, method: str, path: str, body) -> bytes:
+    """One HTTP/1.1 keep-alive request: method, path, Host; Content-Length and Content-Type
+    for a JSON body."""
+    head = f"{method} {path} HTTP/1.1\r\nHost: {host}\r\n"
+    if body is None:
+        if method in ("POST", "PUT", "PATCH"):
+            head += "Content-Length: 0\r\n"
+        return (head + "\r\n").encode("latin-1")
+    data = json.dumps(body, separators=(",", ":")).encode()
+    head += f"Content-Type: application/json\r\nContent-Length: {len(data)}\r\n\r\n"
+    return head.encode("latin-1") + data
+
+
+class BadResponse(Exception):
+    """A response the lean client cannot frame (chunked, no Content-Length) or a broken one."""
+
+
+async def _read_response(reader) -> tuple[int, bool]:
+    """Read one response (status line, headers, exactly Content-Length body bytes) ->
+    (status, keep-alive)."""
+    head = await reader.readuntil(b"\r\n\r\n")
+    lines = head.decode("latin-1").split("\r\n")
+    parts = lines[0].split(" ", 2)
+    if len(parts) < 2 or not parts[0].startswith("HTTP/1."):
+        raise BadResponse(f"bad status line {lines[0]!r}")
+    status = int(parts[1])
+    length = None
+    keep = parts[0] == "HTTP/1.1"
+    for line in lines[1:]:
+        if not line:
+            continue
+        name, _, value = line.partition(":")
+        name, value = name.strip().lower(), value.strip().lower()
+        if name == "content-length":
+            length = int(value)
+        elif name == "transfer-encoding" and value != "identity":
+            raise BadResponse(f"transfer-encoding {value} (the lean client reads Content-Length)")
+        elif name == "connection":
+            keep = value != "close" if keep else value == "keep-alive"
+    if length is None:
+        if status in (204, 304) or 100 <= status < 200:
+            return status, keep
+        raise BadResponse(f"status {status} without Content-Length")
+    await reader.readexactly(length)
+    return status, keep
+
+
+def load_lean(url: str, make_request, clients: int, duration: float, max_requests: int = 0,
+              timeout: float = 30.0) -> dict:  # fmt: skip
+    """Like :func:`load` (same ``make_request(rng)``, same result), but cheap on the client
+    side: ``clients`` keep-alive HTTP/1.1 connections from ONE asyncio event loop (uvloop when
+    importable) with raw ``asyncio.open_connection``, the request bytes built before the clock
+    starts, the response read by its Content-Length. A status >= 400, a chunked response or one
+    without Content-Length, a broken connection or a request past ``timeout`` s is an error
+    (the connection is then closed and reopened for the next request)."""
+    import asyncio
+    from urllib.parse import urlsplit
+
+    u = urlsplit(url)
+    host, port = u.hostname, u.port or 80
+    host_header = u.netloc
+    per: dict[str, list[float]] = {}
+    errs: dict[str, int] = {}
+    count = [0]
+    first_error: list[str] = []
+
+    async def connect():
+        return await asyncio.wait_for(asyncio.open_connection(host, port), timeout)
+
+    async def close(writer) -> None:
+        if writer is not None:
+            writer.close()
+            try:
+                await asyncio.wait_for(writer.wait_closed(), 1)
+            except (OSError, TimeoutError):
+                pass
+
+    async def worker(k: int, stop_at: float) -> None:
+        rng = random.Random(k)
+        try:
+            reader, writer = await connect()
+        except (OSError, TimeoutError):
+            reader = writer = None
+        try:
+            while time.monotonic() < stop_at:
+                if max_requests and count[0] >= max_requests:
+                    return
+                count[0] += 1
+                key, method, path, body = make_request(rng)
+                data = _request_bytes(host_header, method, path, body)
+                t0 = time.perf_counter()
+                ok, keep = False, False
+                try:
+                    async with asyncio.timeout(timeout):
+                        if writer is None:
+                            reader, writer = await asyncio.open_connection(host, port)
+                        writer.write(data)
+                        status, keep = await _read_response(reader)
+                    ok = status < 400
+                    if not ok and not first_error:
+                        first_error.append(f"{key}: status {status}")
+                except (OSError, EOFError, ValueError, BadResponse, TimeoutError,
+                        asyncio.LimitOverrunError) as e:  # fmt: skip
+                    if not first_error:
+                        first_error.append(f"{key}: {type(e).__name__}: {e}")
+                ms = (time.perf_counter() - t0) * 1000
+                per.setdefault(key, []).append(ms)
+                if not ok:
+                    errs[key] = errs.get(key, 0) + 1
+                if not keep:  # an error or Connection: close: a new connection next time
+                    await close(writer)
+                    reader = writer = None
+        finally:
+            await close(writer)
+
+    async def main() -> float:
+        t0 = time.monotonic()
+        stop_at = t0 + duration
+        await asyncio.gather(*(worker(k, stop_at) for k in range(clients)))
+        return time.monotonic() - t0
+
+    try:
+        import uvloop
+
+        factory = uvloop.new_event_loop
+    except ImportError:  # pragma: no cover - uvloop is a dependency of uvicorn[standard]
+        factory = None
+    with asyncio.Runner(loop_factory=factory) as runner:
+        wall = runner.run(main())
+    out = {k: _stats(v, errs.get(k, 0), wall) for k, v in sorted(per.items())}
+    out["all"] = _stats([x for v in per.values() for x in v], sum(errs.values()), wall)
+    out["all"]["clients"] = clients
+    if first_error:
+        out["all"]["first_error"] = first_error[0]
+    return out
+
+
+CLIENTS = {
+    "lean": "load_lean: 8 keep-alive HTTP/1.1 connections from one asyncio (uvloop) event loop, "
+    "raw sockets, request bytes built before the clock starts",
+    "httpx": "load: one httpx.Client (keep-alive) per thread, 8 threads",
+}
+
+
+def run_load(client: str, url: str, make_request, clients: int, duration: float,
+             max_requests: int = 0) -> dict:  # fmt: skip
+    """``load_lean`` or ``load`` with the benchmark process's own CPU time recorded:
+    ``all.client``, ``all.client_cpu_ms_per_request`` (time.process_time around the call: the
+    load generator's threads, user + system; the server is another process) and
+    ``all.client_sys_ms_per_request`` (its system part, getrusage)."""
+    import resource
+
+    fn = load_lean if client == "lean" else load
+    r0, c0 = resource.getrusage(resource.RUSAGE_SELF), time.process_time()
+    out = fn(url, make_request, clients, duration, max_requests)
+    cpu, r1 = time.process_time() - c0, resource.getrusage(resource.RUSAGE_SELF)
+    n = out["all"]["requests"]
+
+    def per(x: float) -> float | None:
+        return round(x * 1000 / n, 3) if n else None
+
+    out["all"]["client"] = client
+    out["all"]["client_cpu_ms_per_request"] = per(cpu)
+    # of which in the kernel (loopback TCP, epoll): getrusage's system time
+    out["all"]["client_sys_ms_per_request"] = per(r1.ru_stime - r0.ru_stime)
+    return out
+
+
 def http_ratio(url: str, names: list[str], repeats: int) -> dict:
     """Median wall time of one GET /api/render (256 px PNG, cache off) for an NBRDF and for the
     analytic GGX, one client, interleaved: the whole request (HTTP, render, PNG). The materials
@@ -199,7 +375,16 @@ def plot(result: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [(f"{s}: {k}", v) for s in ("decode", "render256", "render256_cold", "mixed")
+    scenarios = ("decode", "render256", "render256_lean", "render256_httpx", "render256_cold",
+                 "mixed")  # fmt: skip
+
+    def client(s: str, r: dict) -> str:
+        c = result.get(s, {}).get("all", r)
+        if "client" not in c:
+            return ""
+        return f" [{c['client']}, {c['client_cpu_ms_per_request']} ms CPU/req]"
+
+    rows = [(f"{s}: {k}{client(s, v)}", v) for s in scenarios
             for k, v in result.get(s, {}).items() if k != "all" or s == "mixed"]  # fmt: skip
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 0.45 * len(rows) + 2), width_ratios=[2.6, 1.4])
     y = np.arange(len(rows))
@@ -212,7 +397,8 @@ def plot(result: dict, path: Path) -> None:
         ax.axvline(x, ls="--", lw=0.8, c="gray")
         ax.text(x, len(rows) - 0.5, lab, rotation=90, fontsize=7, va="top")
     ax.legend()
-    ax.set_title(f"server latency, {result['clients']} concurrent clients, cache off")
+    ax.set_title(f"server latency, {result['clients']} concurrent clients, cache off; "
+                 "[load generator, its CPU per request]", fontsize=9)  # fmt: skip
     labels = {"ratio": "GL\nbaked", "ratio_cold": "GL\nuniform", "ratio_http": "HTTP+PNG\nwarm"}
     groups = [(k, result[k]) for k in labels if k in result]
     x = np.arange(len(groups))
@@ -229,31 +415,36 @@ def plot(result: dict, path: Path) -> None:
 
 def markdown(result: dict) -> str:
     """The table for docs/benchmarks.md (section Server)."""
-    rows = ["| measure | p50 ms | p99 ms | requests | errors | goal |", "|---|---|---|---|---|---|"]
+    rows = ["| measure | p50 ms | p99 ms | req/s | requests | errors | load generator, its CPU "
+            "ms per request | goal |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
 
-    def row(label: str, r: dict, goal: str) -> None:
-        rows.append(f"| {label} | {r['p50_ms']} | {r['p99_ms']} | {r['requests']} | "
-                    f"{r['errors']} | {goal} |")  # fmt: skip
+    def row(label: str, r: dict, goal: str, scen: dict | None = None) -> None:
+        c = (scen or {}).get("all", r)
+        who = f"{c['client']}, {c['client_cpu_ms_per_request']}" if "client" in c else ""
+        rows.append(f"| {label} | {r['p50_ms']} | {r['p99_ms']} | {r['throughput_rps']} | "
+                    f"{r['requests']} | {r['errors']} | {who} | {goal} |")  # fmt: skip
 
     for key, r in result.get("decode", {}).items():
         row(f"`{key}`, 1 client", r, "p50 <= 5")
     n = result["clients"]
-    if "render256" in result:
-        row(f"`GET /api/render` 256 px, {n} clients, cache off, warm (baked programs)",
-            result["render256"]["GET /api/render 256"], "p50 <= 30, p99 <= 100")  # fmt: skip
+    for s in ("render256", "render256_lean", "render256_httpx"):
+        if s in result:
+            row(f"`GET /api/render` 256 px, {n} clients, cache off, warm (baked programs)",
+                result[s]["GET /api/render 256"], "p50 <= 30, p99 <= 100", result[s])  # fmt: skip
     if "render256_cold" in result:
+        s = result["render256_cold"]
         row(f"`POST /api/render` 256 px, new latent per request, {n} clients, cold "
-            "(uniform block)", result["render256_cold"]["POST /api/render 256 new latent"],
-            "p50 <= 30, p99 <= 100")  # fmt: skip
+            "(uniform block)", s["POST /api/render 256 new latent"], "p50 <= 30, p99 <= 100",
+            s)  # fmt: skip
     for key, r in result.get("mixed", {}).items():
-        row(f"mixed load, {result['clients']} clients: `{key}`", r, "")
+        row(f"mixed load, {result['clients']} clients: `{key}`", r, "", result["mixed"])
     for key, label in (("ratio", "GL only, baked program (warm)"),
                        ("ratio_cold", "GL only, uniform-block program (cold)"),
-                       ("ratio_http", "whole request, warm")):  # fmt: skip
+                       ("ratio_http", "whole request, warm, 1 httpx client")):  # fmt: skip
         if key in result:
             r = result[key]
             rows.append(f"| NBRDF / GGX 256 px render time, {label} | {r['nbrdf_ms_p50']} / "
-                        f"{r['ggx_ms_p50']} = **{r['ratio']}** | | {r['repeats']} each | | "
+                        f"{r['ggx_ms_p50']} = **{r['ratio']}** | | | {r['repeats']} each | | | "
                         "<= 1.35 |")  # fmt: skip
     return "\n".join(rows)
 
@@ -274,7 +465,8 @@ def run(args) -> int:
         "command": " ".join(["nbrdf bench-server", *sys.argv[2 if "bench-server" in
                                                              sys.argv[1:2] else 1 :]]),
         "load_average_at_start": [round(x, 2) for x in os.getloadavg()],
-        "clients": args.clients, "machine": platform.platform(), "cpus": os.cpu_count(),
+        "clients": args.clients, "client": args.client, "load_generators": CLIENTS,
+        "machine": platform.platform(), "cpus": os.cpu_count(),
         "gl_renderer": srv.health["loaded"]["gl_renderer"],
         "bundle": srv.health["loaded"]["bundle"], "started": time.strftime("%Y-%m-%dT%H:%M:%SZ"),
     }  # fmt: skip
@@ -284,7 +476,7 @@ def run(args) -> int:
         names = [m["name"] for m in httpx.get(srv.url + "/api/materials").json()["materials"]]
         names = [n for n in names if not n.startswith("bench-")]
         lat = httpx.get(srv.url + "/api/materials/" + names[0]).json()["latent"]
-        steps = tqdm(total=5, desc="bench-server")
+        steps = tqdm(total=5, desc="bench-server", disable=None)
         if lat is not None:
             zs = [np.array(lat) + 0.05 * i for i in range(16)]
             body = [{"latent": [float(v) for v in z]} for z in zs]
@@ -292,9 +484,12 @@ def run(args) -> int:
             for key, path in (("POST /api/decode", "/api/decode"),
                               ("POST /api/decode?physical_check=false",
                                "/api/decode?physical_check=false")):  # fmt: skip
-                one = load(srv.url, lambda r, k=key, p=path: (k, "POST", p, r.choice(body)),
-                           1, 120, args.decode_requests)  # fmt: skip
-                result["decode"][key] = one[key]
+                one = run_load(args.client, srv.url,
+                               lambda r, k=key, p=path: (k, "POST", p, r.choice(body)),
+                               1, 120, args.decode_requests)  # fmt: skip
+                result["decode"][key] = {**one[key], "client": args.client,
+                                         "client_cpu_ms_per_request":
+                                         one["all"]["client_cpu_ms_per_request"]}  # fmt: skip
         steps.update()
 
         def programs() -> dict:
@@ -310,9 +505,15 @@ def run(args) -> int:
             q = f"material={r.choice(warm)}&size=256&light_theta={r.uniform(0, 80):.2f}"
             return "GET /api/render 256", "GET", f"/api/render?{q}", None
 
-        before = programs()
-        result["render256"] = load(srv.url, render, args.clients, args.render_duration)
-        result["programs"] = {"render256": {"before": before, "after": programs()}}
+        result["programs"] = {}
+        other = "httpx" if args.client == "lean" else "lean"
+        # the warm scenario with both load generators back to back: what the client costs
+        for key, client in (("render256", args.client), (f"render256_{other}", other)):
+            if key != "render256" and not args.compare_clients:
+                continue
+            before = programs()
+            result[key] = run_load(client, srv.url, render, args.clients, args.render_duration)
+            result["programs"][key] = {"before": before, "after": programs()}
         steps.update()
         if lat is not None:
 
@@ -322,8 +523,8 @@ def run(args) -> int:
                 return "POST /api/render 256 new latent", "POST", "/api/render", req
 
             before = programs()
-            result["render256_cold"] = load(srv.url, render_cold, args.clients,
-                                            args.render_duration)  # fmt: skip
+            result["render256_cold"] = run_load(args.client, srv.url, render_cold,
+                                                args.clients, args.render_duration)  # fmt: skip
             result["programs"]["render256_cold"] = {"before": before, "after": programs()}
         steps.update()
 
@@ -341,7 +542,7 @@ def run(args) -> int:
                 choices.append(("GET /api/embedding", "GET", "/api/embedding?method=tsne", None))
             return r.choice(choices)
 
-        result["mixed"] = load(srv.url, mixed, args.clients, args.duration)
+        result["mixed"] = run_load(args.client, srv.url, mixed, args.clients, args.duration)
         result["ratio_http"] = http_ratio(srv.url, names[:8], args.ratio_repeats)
         steps.update()
     finally:
@@ -353,8 +554,8 @@ def run(args) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     plot(result, args.out.with_suffix(".png"))
-    keys = ("decode", "render256", "render256_cold", "programs", "ratio", "ratio_cold",
-            "ratio_http")  # fmt: skip
+    keys = ("decode", "render256", "render256_lean", "render256_httpx", "render256_cold",
+            "programs", "ratio", "ratio_cold", "ratio_http")  # fmt: skip
     print(json.dumps({k: result[k] for k in keys if k in result},
                      indent=1))  # fmt: skip
     print(markdown(result))

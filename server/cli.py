@@ -32,6 +32,11 @@ def add_bench_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--decode-requests", type=int, default=300)
     ap.add_argument("--ratio-repeats", type=int, default=40)
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/server_bench.json"))
+    ap.add_argument("--client", choices=("lean", "httpx"), default="lean",
+                    help="load generator: lean (raw asyncio sockets, one event loop) or httpx "
+                    "(a client per thread)")  # fmt: skip
+    ap.add_argument("--compare-clients", action=argparse.BooleanOptionalAction, default=True,
+                    help="the warm render scenario with the other load generator too")  # fmt: skip
 
 
 def cmd_serve(args) -> int:

@@ -110,6 +110,18 @@ def test_bad_requests_are_refused(pixels, budget, lighting):
 loss_st = st.floats(0.0, 0.2, allow_nan=False)
 
 
+def assert_monotone_choices(raw, costs, order, px, b1, b2):
+    """A looser budget or a smaller object never gets a candidate later in ``order``."""
+    rank = {n: i for i, n in enumerate(order)}
+    e = entry_from({n: dict(zip(SIZES, v)) for n, v in raw.items()})
+    lo, hi = sorted((b1, b2))
+    tight = choose("m", e, px, lo, costs=costs)["choice"]["candidate"]
+    loose = choose("m", e, px, hi, costs=costs)["choice"]["candidate"]
+    assert rank[loose] <= rank[tight]
+    smaller = choose("m", e, max(1, px // 2), lo, costs=costs)["choice"]["candidate"]
+    assert rank[smaller] <= rank[tight]
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     st.fixed_dictionaries({n: st.tuples(*[loss_st] * 4) for n in all_candidates()}),
@@ -119,14 +131,7 @@ loss_st = st.floats(0.0, 0.2, allow_nan=False)
 )
 def test_monotone_in_budget_and_pixels(raw, px, b1, b2):
     costs = gl_costs()
-    rank = {n: i for i, n in enumerate(cost_order(costs))}
-    e = entry_from({n: dict(zip(SIZES, v)) for n, v in raw.items()})
-    lo, hi = sorted((b1, b2))
-    tight = choose("m", e, px, lo, costs=costs)["choice"]["candidate"]
-    loose = choose("m", e, px, hi, costs=costs)["choice"]["candidate"]
-    assert rank[loose] <= rank[tight]
-    smaller = choose("m", e, max(1, px // 2), lo, costs=costs)["choice"]["candidate"]
-    assert rank[smaller] <= rank[tight]
+    assert_monotone_choices(raw, costs, cost_order(costs), px, b1, b2)
 
 
 def test_committed_table_is_monotone():
@@ -319,14 +324,7 @@ def test_monotone_with_noisy_costs(iv, raw, model, px, b1, b2):
     for i, a in enumerate(order[:-1]):
         for b in order[i + 1 : -1]:
             assert not cheaper(costs, b, a), (b, a)
-    rank = {n: i for i, n in enumerate(order)}
-    e = entry_from({n: dict(zip(SIZES, v)) for n, v in raw.items()})
-    lo, hi = sorted((b1, b2))
-    tight = choose("m", e, px, lo, costs=costs)["choice"]["candidate"]
-    loose = choose("m", e, px, hi, costs=costs)["choice"]["candidate"]
-    assert rank[loose] <= rank[tight]
-    smaller = choose("m", e, max(1, px // 2), lo, costs=costs)["choice"]["candidate"]
-    assert rank[smaller] <= rank[tight]
+    assert_monotone_choices(raw, costs, order, px, b1, b2)
 
 
 def test_committed_gl_costs_measure_every_candidate_under_both_models():

@@ -51,6 +51,17 @@ function syncUrl() {
   if (url !== location.pathname + location.search) history.replaceState(null, "", url);
 }
 
+/** URL_DELAY_MS after the last call, syncUrl once: a slider drag changes the state on every
+ * input event, and each history.replaceState costs the browser about a frame (it delayed the
+ * slider's next image by ~13 ms on SwiftShader), so the URL follows once the slider rests. */
+const URL_DELAY_MS = 250;
+/** @type {ReturnType<typeof setTimeout> | undefined} */
+let urlTimer;
+function syncUrlSoon() {
+  clearTimeout(urlTimer);
+  urlTimer = setTimeout(syncUrl, URL_DELAY_MS);
+}
+
 /** @param {string} name */
 async function openMaterial(name) {
   showView("material");
@@ -153,7 +164,7 @@ async function main() {
   // the other views create their WebGL contexts when first shown
   let interp = null, compare = null;
   Object.defineProperty(app, "interp", {
-    get: () => (interp ??= new InterpolateView(mlp, { features: app.features, onChange: syncUrl, onOpen: (nb, name, latent) => { showView("material"); app.material.show(nb, name, latent); } })),
+    get: () => (interp ??= new InterpolateView(mlp, { features: app.features, onChange: syncUrlSoon, onOpen: (nb, name, latent) => { showView("material"); app.material.show(nb, name, latent); } })),
   });
   Object.defineProperty(app, "compare", { get: () => (compare ??= new CompareView(mlp)) });
   $("tab-map").addEventListener("click", () => { showView("map"); syncUrl(); });

@@ -124,7 +124,7 @@ def test_interpolation_slider_moves_between_endpoints(open_page, server):
     p.page.focus("#interp-t")
     p.page.keyboard.press("End")
     rendered(p.page, "#interp-weights", f"{A}~{B}@1:weights")
-    assert "t=1" in p.page.evaluate("location.search")
+    p.page.wait_for_function("location.search.includes('t=1')")  # once the slider rests
     p.page.wait_for_function("document.querySelectorAll('#interp-strip canvas').length === 7")
     bundle = httpx.get(server + "/api/health").json()["loaded"].get("bundle")
     if bundle:  # latent space: the decoded ends resemble their materials
@@ -141,27 +141,56 @@ def test_interpolation_slider_moves_between_endpoints(open_page, server):
     p.screenshot("interpolate-narrow")
 
 
+def _drag_to_one(page) -> int:
+    """Ten slider moves in one go (t = 0.1 .. 1); the ``/api/interpolate`` requests they sent."""
+    page.evaluate(
+        "() => { performance.clearResourceTimings(); const s = document.querySelector('#interp-t');"
+        " for (let k = 1; k <= 10; k++) {"
+        " s.value = String(k / 10); s.dispatchEvent(new Event('input')); } }"
+    )
+    rendered(page, "#interp-latent", f"{A}~{B}@1", baked=True)
+    assert page.evaluate("window.nbrdf.interp.shown.latent") == 1
+    return page.evaluate(
+        "performance.getEntriesByType('resource')"
+        ".filter((e) => e.name.endsWith('/api/interpolate')).length"
+    )
+
+
 def test_slider_drag_sends_one_latent_request_at_a_time(open_page, server):
-    """Ten slider moves in one go: one ``/api/interpolate`` in flight, the last move waits for
-    it (the ones between are dropped) and is what the latent view ends on, at full resolution."""
+    """Slider positions not decoded ahead: one ``/api/interpolate`` in flight, the last move
+    waits for it (the ones between are dropped) and is what the latent view ends on, at full
+    resolution."""
     if not httpx.get(server + "/api/health").json()["loaded"].get("bundle"):
         pytest.skip("latent interpolation needs the autoencoder bundle")
     p = open_page()
     p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
     rendered(p.page, "#interp-latent", f"{A}~{B}@0")
     p.page.wait_for_function("document.querySelectorAll('#interp-strip canvas').length === 7")
-    p.page.evaluate(
-        "() => { performance.clearResourceTimings(); const s = document.querySelector('#interp-t');"
-        " for (let k = 1; k <= 10; k++) {"
-        " s.value = String(k / 10); s.dispatchEvent(new Event('input')); } }"
+    p.page.wait_for_function("window.nbrdf.interp.grid.size === 101")
+    p.page.evaluate("window.nbrdf.interp.grid.clear()")  # as before the positions arrive
+    assert _drag_to_one(p.page) == 2
+
+
+def test_slider_positions_are_decoded_ahead(open_page, server):
+    """Once a pair is loaded its 101 slider positions come from batched ``/api/interpolate``
+    requests: a drag then sends none and ends on the server's decode of that t."""
+    if not httpx.get(server + "/api/health").json()["loaded"].get("bundle"):
+        pytest.skip("latent interpolation needs the autoencoder bundle")
+    p = open_page()
+    p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
+    rendered(p.page, "#interp-latent", f"{A}~{B}@0")
+    p.page.wait_for_function("window.nbrdf.interp.grid.size === 101")
+    assert _drag_to_one(p.page) == 0
+    shown = p.page.evaluate(
+        "(() => { const m = window.nbrdf.interp.latentView.renderer.material;"
+        " return m.layers.map((l) => [Array.from(l.W), Array.from(l.b)]); })()"
     )
-    rendered(p.page, "#interp-latent", f"{A}~{B}@1", baked=True)
-    sent = p.page.evaluate(
-        "performance.getEntriesByType('resource')"
-        ".filter((e) => e.name.endsWith('/api/interpolate')).length"
-    )
-    assert sent == 2
-    assert p.page.evaluate("window.nbrdf.interp.shown.latent") == 1
+    one = httpx.post(
+        server + "/api/interpolate", json={"a": A, "b": B, "t": 1.0, "space": "latent"}
+    ).json()["nbrdf"][0]
+    for (w, b), layer in zip(shown, one["layers"], strict=True):
+        assert np.allclose(np.ravel(w), np.ravel(layer["weight"]), rtol=1e-5, atol=1e-6)
+        assert np.allclose(b, layer["bias"], rtol=1e-5, atol=1e-6)
 
 
 def test_deep_links(open_page):
@@ -227,3 +256,24 @@ def test_save_to_library_appears_in_map(open_page, server):
     p.page.click("#copy-glsl")
     snippet = p.page.input_value("#glsl-snippet")
     assert "nbrdf_fr" in snippet and "uniform NBRDFWeights" not in snippet
+
+
+def test_direct_draw_consumes_the_scheduled_frame(open_page):
+    """``setMaterial`` schedules a draw for the next animation frame; a direct ``drawNow()``
+    (the compare view, benchmarks) is that draw: no second, full-resolution draw follows."""
+    p = open_page()
+    p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
+    rendered(p.page, "#interp-latent", f"{A}~{B}@0")
+    extra = p.page.evaluate(
+        """async () => {
+      const view = window.nbrdf.interp.latentView;
+      await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
+      view.setMaterial(view.renderer.material, 'direct@1', {preview: true});
+      view.drawNow();
+      view.hold(); // no bake (and its redraw) 150 ms later; a scheduled frame is not its to drop
+      const after = view.draws;
+      for (let k = 0; k < 3; k++) await new Promise((r) => requestAnimationFrame(r));
+      return view.draws - after;
+    }"""
+    )
+    assert extra == 0

@@ -6,6 +6,9 @@
  * With a third material C and the slider s: barycentric (1 - s)(1 - t) A + (1 - s) t B + s C
  * (latent: the A-B latent at t, then towards C's latent by s, both through /api/interpolate).
  * The URL mirrors the state: /?a=NAME&b=NAME&t=0.3 (&c=NAME&s=0.2).
+ * When a pair is loaded, the slider's GRID_STEPS + 1 positions (its step is 0.01) are decoded
+ * ahead through /api/interpolate in a few batched requests, so a drag shows server decodes
+ * without a round trip per step; other t (deep links, barycentric) are decoded on demand.
  */
 import * as api from "../api.js";
 import { lerpWeights } from "../gl/pack.js";
@@ -16,6 +19,12 @@ import { note, message, busy } from "./status.js";
 /** @typedef {import("../gl/pack.js").Nbrdf} Nbrdf */
 
 const STRIP_STEPS = 7;
+/** slider positions decoded ahead: t = k / GRID_STEPS, k = 0..GRID_STEPS (the slider's step) */
+const GRID_STEPS = 100;
+/** POST /api/interpolate takes at most this many t values */
+const MAX_T_PER_REQUEST = 64;
+
+/** @typedef {{nbrdf: Nbrdf, latent: number[] | null, flags: Record<string, unknown>}} Decoded */
 const STRIP_SIZE = 96;
 
 /** @param {string} id */
@@ -42,6 +51,12 @@ export class InterpolateView {
     /** @type {{a: string, b: string, t: number, c: string, s: number, key: string, seq: number} | null} */
     this.latentNext = null;
     this.latentBusy = false;
+    /** the seq of the slider move whose decode the latent view shows */
+    this.shownSeq = 0;
+    /** @type {Map<number, Decoded>} decoded slider positions of `gridPair`, by k = t * GRID_STEPS */
+    this.grid = new Map();
+    this.gridPair = "";
+    this.gridGeneration = 0;
     /** the t of the image shown in each panel (for tests and the caption) */
     this.shown = { latent: NaN, weights: NaN };
     $("interp-t").addEventListener("input", () => this.setT(+$("interp-t").value));
@@ -104,8 +119,37 @@ export class InterpolateView {
     $("interp-s").value = String(this.s);
     $("interp-s-out").textContent = this.s.toFixed(2);
     this.latentOk = true;
-    this.setT(t);
+    this.setT(t); // its own request goes first
+    this._prefetchGrid();
     this.strip();
+  }
+
+  /** Decode the slider's positions for the loaded pair (not with a third material). */
+  async _prefetchGrid() {
+    const generation = ++this.gridGeneration;
+    this.grid = new Map();
+    const { a, b, c } = this.names;
+    this.gridPair = c ? "" : `${a}~${b}`;
+    if (c || !this.opts.features.bundle) return;
+    const ks = Array.from({ length: GRID_STEPS + 1 }, (_, k) => k);
+    for (let i = 0; i < ks.length; i += MAX_T_PER_REQUEST) {
+      const chunk = ks.slice(i, i + MAX_T_PER_REQUEST);
+      let out;
+      try {
+        out = await api.interpolate(a, b, chunk.map((k) => k / GRID_STEPS), "latent");
+      } catch {
+        return; // each slider move then asks the server itself, and shows its error
+      }
+      if (generation !== this.gridGeneration) return;
+      chunk.forEach((k, j) => this.grid.set(k, { nbrdf: out.nbrdf[j], latent: out.latents?.[j] ?? null, flags: out.flags?.[j] ?? {} }));
+    }
+  }
+
+  /** The decoded position t of the pair a~b, if prefetched. @param {string} a @param {string} b @param {number} t */
+  _gridHit(a, b, t) {
+    const k = Math.round(t * GRID_STEPS);
+    if (`${a}~${b}` !== this.gridPair || Math.abs(t * GRID_STEPS - k) > 1e-6) return undefined;
+    return this.grid.get(k);
   }
 
   /** @param {number} s share of C */
@@ -138,8 +182,25 @@ export class InterpolateView {
    * @param {string} a @param {string} b @param {number} t @param {string} c @param {number} s
    */
   _latent(a, b, t, c, s) {
-    this.latentNext = { a, b, t, c, s, key: this._key(), seq: ++this.seq };
+    const seq = ++this.seq;
+    const hit = c ? undefined : this._gridHit(a, b, t);
+    if (hit) {
+      this.latentNext = null; // a move waiting for the server is older than this one
+      this._showDecoded(hit, this._key(), t, seq);
+      return;
+    }
+    this.latentNext = { a, b, t, c, s, key: this._key(), seq };
     if (!this.latentBusy) this._decodeQueued();
+  }
+
+  /** @param {Decoded} out @param {string} key @param {number} t @param {number} seq */
+  _showDecoded(out, key, t, seq) {
+    this.shownSeq = seq;
+    this.latentView.setMaterial(out.nbrdf, key, { preview: true });
+    this.latent = out.latent;
+    this.shown.latent = t;
+    const warn = Object.entries(out.flags).filter(([, v]) => v === true).map(([k]) => k.replaceAll("_", " "));
+    note($("interp-latent-note"), warn.length ? `flags: ${warn.join(", ")}` : "", "info");
   }
 
   async _decodeQueued() {
@@ -161,13 +222,8 @@ export class InterpolateView {
       if (!this.opts.features.bundle) throw new Error(this.opts.features.why);
       let out = await api.interpolate(a, b, t, "latent");
       if (c && out.latents) out = await api.interpolate(out.latents[0], c, s, "latent");
-      if (!same()) return;
-      this.latentView.setMaterial(out.nbrdf[0], key, { preview: true });
-      this.latent = out.latents?.[0] ?? null;
-      this.shown.latent = t;
-      const flags = out.flags?.[0] ?? {};
-      const warn = Object.entries(flags).filter(([, v]) => v === true).map(([k]) => k.replaceAll("_", " "));
-      note($("interp-latent-note"), warn.length ? `flags: ${warn.join(", ")}` : "", "info");
+      if (!same() || seq < this.shownSeq) return; // a newer move is already shown
+      this._showDecoded({ nbrdf: out.nbrdf[0], latent: out.latents?.[0] ?? null, flags: out.flags?.[0] ?? {} }, key, t, seq);
     } catch (e) {
       if (seq !== this.seq) return;
       this.latentView.settle();

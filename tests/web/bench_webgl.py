@@ -5,7 +5,8 @@
   first draw after compiling (compile + JIT) and the steady frame time at 256 and 512 pixels;
 - a slider step in the interpolation view (input event -> new image on the canvas), direct
   weight interpolation (in the browser) and, where the server has the bundle, latent space
-  (POST /api/interpolate + decode + upload + draw); also the same work called directly
+  (the slider's positions decoded ahead by batched POST /api/interpolate, then upload + draw;
+  and with a round trip per step, as before they arrive); also the same work called directly
   (weights -> upload -> half-resolution draw -> GPU done), without the browser's frame loop;
 - a light-drag step in the material view (baked weights), and a draw plus the next animation
   frame (the browser presenting it) against two idle animation frames.
@@ -195,11 +196,19 @@ def main(argv: list[str] | None = None) -> int:
             health = page.evaluate("fetch('/api/health').then(r => r.json())")
             if health.get("loaded", {}).get("bundle"):
                 page.uncheck("#interp-show-weights")  # the latent view alone, as by default
+                page.wait_for_function("window.nbrdf.interp.grid.size === 101")
                 steps = _steps(page, "#interp-t", "#interp-latent", values, both)
                 out["slider_step_latent"] = {
                     "preview (half resolution)": _summary([x[0] for x in steps]),
                     "full resolution, baked (after 150 ms still)": _summary([x[1] for x in steps]),
                 }
+                # the same steps before the slider's positions are decoded ahead (a deep link's
+                # t, a third material): one POST /api/interpolate round trip per step
+                page.evaluate("window.nbrdf.interp.grid.clear()")
+                steps = _steps(page, "#interp-t", "#interp-latent", values[::-1], both)
+                out["slider_step_latent"]["preview, a server round trip per step"] = _summary(
+                    [x[0] for x in steps]
+                )
             else:
                 out["slider_step_latent"] = "not measured: the server has no autoencoder bundle"
             spaces = (

@@ -335,11 +335,11 @@ def http_ratio(url: str, names: list[str], repeats: int) -> dict:
 def gl_ratio(names: list[str], size: int, repeats: int) -> dict:
     """Median NBRDF and GGX render times (ms) in the same pipeline, interleaved: the NBRDF with
     its baked program (compiled before timing) and with the uniform-block program."""
-    from server.render.gl import GGXParams, RenderParams
+    from server.render.gl import GGXParams, RenderParams, default_rasterizer_threads
     from server.render.service import RenderService
     from training.library import Library
 
-    svc = RenderService(cache_items=0)
+    svc = RenderService(cache_items=0, rasterizer_threads=default_rasterizer_threads())
     lib = Library()
     weights = [lib.load(n) for n in names]
     p = RenderParams(size=size)

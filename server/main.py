@@ -19,6 +19,7 @@ from fastapi.staticfiles import StaticFiles
 from server.api.fast_render import RenderFastPath
 from server.api.routes import embedding, health, importance, latent, library, lod, materials, render
 from server.errors import BodyLimitMiddleware, install_error_handlers
+from server.render.gl import default_rasterizer_threads
 from server.render.service import RenderService
 from server.request_log import RequestLogMiddleware
 from server.services.bundle_state import load_bundle_state
@@ -85,6 +86,9 @@ async def lifespan(app: FastAPI):
         enabled=settings.gl,
         baked_programs=settings.baked_programs,
         bake_after_pixels=settings.bake_after_pixels,
+        rasterizer_threads=(
+            settings.gl_threads if settings.gl_threads is not None else default_rasterizer_threads()
+        ),
     )
     renders.warm()
     app.state.store = store

@@ -54,6 +54,10 @@ class Settings(BaseSettings):
     ``server.api.fast_render``)"""
     gl: bool = True
     """create the headless EGL context (False: render endpoints answer 503)"""
+    gl_threads: int | None = Field(None, ge=0, le=64)
+    """llvmpipe rasterizer threads (Mesa's ``LP_NUM_THREADS``, which wins when set); None: 0 on
+    machines with at most 2 CPUs (frames rasterised in the GL thread: more throughput under
+    concurrent renders there), Mesa's default elsewhere (``server.render.gl``)"""
     torch_threads: int = Field(1, ge=0)
     """torch intra-op threads while the app runs (0: torch's default). Requests are small (one
     latent) and run concurrently on the server's own threads; with torch's 2 threads per call

@@ -83,6 +83,19 @@ SEEN_MATERIALS = 4096
 """materials whose uniform-block pixel count is remembered (LRU)"""
 
 
+def default_rasterizer_threads(cpus: int | None = None) -> int | None:
+    """llvmpipe rasterizer threads for the server: 0 (each frame rasterised in the GL thread
+    itself, inside ``glFinish`` without the GIL) on machines with at most 2 CPUs, None (Mesa's
+    default, one per CPU) on bigger ones. Measured on 2 shared cores (docs/benchmarks.md,
+    Server): with 8 concurrent warm 256 px renders, 0 threads gave 17 % more requests per
+    second and 17 % less server CPU per request than 2, because the frame no longer shares
+    the 2 cores with 2 more threads that the GL thread hands it to and waits for; a single
+    request at a time is slower with 0 (512 px: 19 ms against 12 ms). Bigger machines are not
+    measured, so Mesa's default stays there."""
+    cpus = os.cpu_count() if cpus is None else cpus
+    return 0 if cpus is not None and cpus <= 2 else None
+
+
 def _gl_finish_without_gil():
     """``glFinish`` of libGL (the library glcontext's EGL backend loads its GL functions from)
     as a ctypes function: ctypes releases the GIL for the call. None where it cannot be
@@ -111,15 +124,22 @@ class GLRenderer:
         shader_cache_dir: Path | None = None,
         baked_programs: int = BAKED_PROGRAMS,
         bake_after_pixels: int = BAKE_AFTER_PIXELS,
+        rasterizer_threads: int | None = None,
     ):
+        """``rasterizer_threads``: llvmpipe's ``LP_NUM_THREADS`` (None: leave it to Mesa).
+        Mesa reads it when the process creates its first GL context, so it applies only then,
+        and never overrides an ``LP_NUM_THREADS`` set in the environment."""
         import moderngl
 
         if shader_cache_dir is not None:
             os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(shader_cache_dir))
+        if rasterizer_threads is not None:
+            os.environ.setdefault("LP_NUM_THREADS", str(int(rasterizer_threads)))
         self.mgl = moderngl
         self.ctx = moderngl.create_standalone_context(backend="egl", require=330)
         self.info = {k: str(v) for k, v in self.ctx.info.items() if k.startswith("GL_RENDERER")}
         self.info["GL_VERSION"] = str(self.ctx.info.get("GL_VERSION", ""))
+        self.info["LP_NUM_THREADS"] = os.environ.get("LP_NUM_THREADS", "")
         self._quad = self.ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
         self._programs: dict[tuple, tuple] = {}
         self._targets: dict[tuple[int, bool], object] = {}

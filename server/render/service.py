@@ -85,6 +85,7 @@ class RenderService:
         enabled: bool = True,
         baked_programs: int = BAKED_PROGRAMS,
         bake_after_pixels: int = BAKE_AFTER_PIXELS,
+        rasterizer_threads: int | None = None,
     ):
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nbrdf-gl")
         self.error: str | None = None if enabled else "disabled by NBRDF_GL=false"
@@ -92,7 +93,11 @@ class RenderService:
         if enabled:
             try:
                 self.renderer = self._pool.submit(
-                    GLRenderer, shader_cache_dir, baked_programs, bake_after_pixels
+                    GLRenderer,
+                    shader_cache_dir,
+                    baked_programs,
+                    bake_after_pixels,
+                    rasterizer_threads,
                 ).result()
             except Exception as e:  # no EGL / driver: the API still works, renders answer 503
                 self.error = f"{type(e).__name__}: {e}"

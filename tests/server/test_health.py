@@ -11,6 +11,7 @@ def test_health_reports_what_is_loaded(client):
     assert loaded["source"] in ("data", "bundle")
     assert loaded["released_weights"] == 159
     assert loaded["gl_renderer"]  # a real EGL context
+    assert isinstance(loaded["gl_rasterizer_threads"], str)  # LP_NUM_THREADS, or "Mesa default"
     assert loaded["bundle"] is (loaded["bundle_error"] is None)
 
 

@@ -46,6 +46,11 @@ def health(request: Request) -> dict:
             "bundle_manifest": _manifest(catalog.bundle),
             "saved_materials": len(s.store.names()),
             "gl_renderer": renders.renderer.renderer_name if renders.available else None,
+            "gl_rasterizer_threads": (
+                renders.renderer.info.get("LP_NUM_THREADS") or "Mesa default"
+                if renders.available
+                else None
+            ),
             "gl_error": renders.error,
             "importance_sampling": s.importance.available,
             "importance_sampling_files": s.importance.files(),

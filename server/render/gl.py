@@ -87,8 +87,9 @@ def default_rasterizer_threads(cpus: int | None = None) -> int | None:
     """llvmpipe rasterizer threads for the server: 0 (each frame rasterised in the GL thread
     itself, inside ``glFinish`` without the GIL) on machines with at most 2 CPUs, None (Mesa's
     default, one per CPU) on bigger ones. Measured on 2 shared cores (docs/benchmarks.md,
-    Server), 8 concurrent warm 256 px renders, interleaved rounds: 0 threads gave 10 to 17 %
-    more requests per second and 13 to 17 % less server CPU per request than 2 (the frame no
+    Server; ``benchmarks/server_ab.py``), 8 concurrent warm 256 px renders, interleaved rounds:
+    0 threads gave 10 to 22 % more requests per second and 13 to 23 % less server CPU per
+    request than 2 (the frame no
     longer shares the 2 cores with 2 more threads it is handed to and waited for). One request
     at a time, and cold (uniform-block) renders, are slower with 0 (512 px: 19 ms against 12
     ms). Bigger machines are not measured, so Mesa's default stays there."""

@@ -186,19 +186,26 @@ def fit_sets(
     t0 = time.perf_counter()
     bar = tqdm(range(1, cfg.max_epochs + 1), desc=desc, disable=not cfg.progress, unit="epoch")
     epoch = 0
+    # one (K, N, 10 or 13) array [x | cos_i | target | haze target]: each epoch shuffles it
+    # with one gather, and the batches are slices of that copy (the same batches as indexing
+    # each batch by the permutation, without three random gathers per step: at batch 16384
+    # those were a quarter of the step's time)
+    packed = torch.cat([x, c, t] + ([] if th is None else [th]), dim=2)
+    del x, c, t, th
     for epoch in bar:
         perm = torch.randperm(n, generator=gen).to(dev)
         progress = (epoch - 1) / cfg.max_epochs
         ramp = min(1.0, max(0.0, (progress - cfg.haze_start) / 0.2))
         run = torch.zeros(k, device=dev)
+        shuffled = packed[:, perm]
         for s in range(0, n, bs):
-            idx = perm[s : s + bs]
-            raw = batched_raw(unflatten(flat, hidden), x[:, idx])
+            batch = shuffled[:, s : s + bs]
+            raw = batched_raw(unflatten(flat, hidden), batch[..., :6])
             per, _ = objective(
                 train_activation(raw, cfg.straight_through),
-                c[:, idx],
-                t[:, idx],
-                None if th is None else th[:, idx],
+                batch[..., 6:7],
+                batch[..., 7:10],
+                batch[..., 10:13] if packed.shape[2] > 10 else None,
                 cfg,
                 ramp,
             )  # (K,)
@@ -207,7 +214,8 @@ def fit_sets(
             opt.step()
             if sched is not None:
                 sched.step()
-            run += per.detach() * len(idx)
+            run += per.detach() * batch.shape[1]
+        del shuffled
         train_loss = (run / n).cpu()
         held, held_eq1 = (v.cpu() for v in _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg))
         better = held < best.cpu() * (1 - cfg.min_delta)

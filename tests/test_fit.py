@@ -18,12 +18,12 @@ SMALL = dict(
     sampling="rusinkiewicz",
     samples=20_000,
     holdout=5_000,
-    max_epochs=30,
-    batch_size=2048,
-    lr=7e-3,
+    max_epochs=12,
+    batch_size=1024,
+    lr=5e-3,
     patience=None,
     progress=False,
-)  # the default recipe's large batch and one-cycle schedule, scaled to 20 000 pairs
+)
 
 
 def test_samplers_valid_and_distributed():
@@ -74,7 +74,7 @@ def test_fit_recovers_ggx_in_brdf_and_image_space():
     from training.evaluate import ProtocolConfig, evaluate
 
     brdf = GGX(alpha=0.3, kd=(0.3, 0.2, 0.1), ks=0.6)
-    result = fit_brdf(brdf, FitConfig(**{**SMALL, "max_epochs": 36}))
+    result = fit_brdf(brdf, FitConfig(**{**SMALL, "max_epochs": 15}))
     model = result.model().to_weights()
     scores = evaluate(model, brdf, ProtocolConfig(size=48, env_samples=32, brdf_samples=20_000))
     # stated tolerance for this small fit: log-L1 < 0.02 and mean SSIM > 0.98
@@ -135,7 +135,7 @@ def test_anisotropic_fit_recovers_aniso_ggx_where_isotropic_cannot():
 
     brdf = AnisoGGX(alpha_x=0.08, alpha_y=0.35, kd=(0.2, 0.15, 0.1), ks=0.6)
     proto = ProtocolConfig(size=48, env_samples=32, brdf_samples=20_000)
-    cfg = dict(SMALL, samples=40_000, holdout=5_000, max_epochs=20)
+    cfg = dict(SMALL, samples=40_000, holdout=5_000, max_epochs=10)
     aniso = fit_brdf(brdf, FitConfig(**cfg, anisotropic=True)).model().to_weights()
     assert aniso.anisotropic
     got = evaluate(aniso, brdf, proto)["summary"]

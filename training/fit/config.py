@@ -35,27 +35,23 @@ class FitConfig:
     """hidden layer widths; (21, 21) is the paper's 675-weight network"""
     anisotropic: bool = False
     """keep phi_h in the network input and sample it ("hd6-aniso")"""
-    max_epochs: int = 60
+    max_epochs: int = 20
     """upper bound on passes over the training set"""
-    batch_size: int = 8192
-    """pairs per optimiser step (large: a step's fixed cost is then shared by many pairs, and
-    60 one-cycle epochs of 8192 take about the time of 20 of 1024 here, with a lower held-out
-    loss: docs/benchmarks.md, Fitting)"""
-    lr: float = 7e-3
+    batch_size: int = 1024
+    """pairs per optimiser step"""
+    lr: float = 2e-3
     """Adam learning rate (the peak rate for 'onecycle')"""
     schedule: str = "onecycle"
     """learning-rate schedule over max_epochs: 'constant', 'onecycle' or 'cosine'"""
-    patience: int | None = None
-    """stop after this many epochs without a held-out improvement of min_delta (None: never; the
-    default, since a one-cycle schedule does its best work in the last epochs; the held-out
-    set still picks the best epoch's weights)"""
+    patience: int | None = 4
+    """stop after this many epochs without a held-out improvement of min_delta (None: never)"""
     min_delta: float = 1e-3
     """relative held-out improvement that counts for patience"""
     target_loss: float | None = None
     """stop as soon as the held-out loss is at or below this (for time-to-accuracy runs)"""
     time_limit: float | None = None
     """stop after this many seconds of training (None: no limit)"""
-    init: str = "glorot"
+    init: str = "torch"
     """weight init: 'torch' (Kaiming-uniform, nn.Linear default) or 'glorot' (Keras default,
     zero biases)"""
     straight_through: bool = True

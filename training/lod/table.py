@@ -82,7 +82,6 @@ class TableConfig:
             lr=self.lr,
             schedule="onecycle",
             patience=None,
-            init="torch",  # the table's recipe, as measured (not FitConfig's default)
             seed=self.seed,
             progress=True,
             threads=self.threads,

@@ -156,10 +156,9 @@ def _drag_to_one(page) -> int:
     )
 
 
-def test_slider_drag_sends_one_latent_request_at_a_time(open_page, server):
-    """Slider positions not decoded ahead: one ``/api/interpolate`` in flight, the last move
-    waits for it (the ones between are dropped) and is what the latent view ends on, at full
-    resolution."""
+def _latent_pair_loaded(open_page, server):
+    """The interpolation view of A~B at t = 0 with its strip drawn and its 101 slider
+    positions decoded (skips without the autoencoder bundle)."""
     if not httpx.get(server + "/api/health").json()["loaded"].get("bundle"):
         pytest.skip("latent interpolation needs the autoencoder bundle")
     p = open_page()
@@ -167,6 +166,14 @@ def test_slider_drag_sends_one_latent_request_at_a_time(open_page, server):
     rendered(p.page, "#interp-latent", f"{A}~{B}@0")
     p.page.wait_for_function("document.querySelectorAll('#interp-strip canvas').length === 7")
     p.page.wait_for_function("window.nbrdf.interp.grid.size === 101")
+    return p
+
+
+def test_slider_drag_sends_one_latent_request_at_a_time(open_page, server):
+    """Slider positions not decoded ahead: one ``/api/interpolate`` in flight, the last move
+    waits for it (the ones between are dropped) and is what the latent view ends on, at full
+    resolution."""
+    p = _latent_pair_loaded(open_page, server)
     p.page.evaluate("window.nbrdf.interp.grid.clear()")  # as before the positions arrive
     assert _drag_to_one(p.page) == 2
 
@@ -174,12 +181,7 @@ def test_slider_drag_sends_one_latent_request_at_a_time(open_page, server):
 def test_slider_positions_are_decoded_ahead(open_page, server):
     """Once a pair is loaded its 101 slider positions come from batched ``/api/interpolate``
     requests: a drag then sends none and ends on the server's decode of that t."""
-    if not httpx.get(server + "/api/health").json()["loaded"].get("bundle"):
-        pytest.skip("latent interpolation needs the autoencoder bundle")
-    p = open_page()
-    p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
-    rendered(p.page, "#interp-latent", f"{A}~{B}@0")
-    p.page.wait_for_function("window.nbrdf.interp.grid.size === 101")
+    p = _latent_pair_loaded(open_page, server)
     assert _drag_to_one(p.page) == 0
     shown = p.page.evaluate(
         "(() => { const m = window.nbrdf.interp.latentView.renderer.material;"

@@ -258,24 +258,3 @@ def test_save_to_library_appears_in_map(open_page, server):
     p.page.click("#copy-glsl")
     snippet = p.page.input_value("#glsl-snippet")
     assert "nbrdf_fr" in snippet and "uniform NBRDFWeights" not in snippet
-
-
-def test_direct_draw_consumes_the_scheduled_frame(open_page):
-    """``setMaterial`` schedules a draw for the next animation frame; a direct ``drawNow()``
-    (the compare view, benchmarks) is that draw: no second, full-resolution draw follows."""
-    p = open_page()
-    p.open(f"/?a={A}&b={B}&t=0", map_ready=False)
-    rendered(p.page, "#interp-latent", f"{A}~{B}@0")
-    extra = p.page.evaluate(
-        """async () => {
-      const view = window.nbrdf.interp.latentView;
-      await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
-      view.setMaterial(view.renderer.material, 'direct@1', {preview: true});
-      view.drawNow();
-      view.hold(); // no bake (and its redraw) 150 ms later; a scheduled frame is not its to drop
-      const after = view.draws;
-      for (let k = 0; k < 3; k++) await new Promise((r) => requestAnimationFrame(r));
-      return view.draws - after;
-    }"""
-    )
-    assert extra == 0

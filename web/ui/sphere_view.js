@@ -133,11 +133,8 @@ export class SphereView {
     if (!this.pending) this.pending = requestAnimationFrame(() => this.drawNow());
   }
 
-  /** Draw immediately (also used by benchmarks); returns milliseconds including GPU completion.
-   * A draw already scheduled for the next animation frame is this one: it is cancelled (called
-   * directly, the scheduled frame would otherwise draw again, at full resolution). */
+  /** Draw immediately (also used by benchmarks); returns milliseconds including GPU completion. */
   drawNow() {
-    if (this.pending) cancelAnimationFrame(this.pending);
     this.pending = 0;
     if (!this.renderer.material) return 0;
     const t0 = performance.now();

@@ -1,5 +1,6 @@
 """Benchmark (a command, not a test) of the browser's WebGL2 sphere in headless Chromium
-(SwiftShader unless a GPU is there) against a real ``nbrdf serve``:
+(SwiftShader, forced by the test suite's flags; ``--gpu``: the machine's GPU through ANGLE's
+default backend, for the 60 fps at 512x512 goal) against a real ``nbrdf serve``:
 
 - per shader variant generated from the shared GLSL (loop, unrolled, texture, baked): the
   first draw after compiling (compile + JIT) and the steady frame time at 256 and 512 pixels;
@@ -13,7 +14,10 @@
 
 Writes ``benchmarks/results/web_webgl.json`` and ``web_webgl.png``. Usage::
 
-    .venv/bin/python tests/web/bench_webgl.py [--repeats 20] [--data-dir data]
+    .venv/bin/python tests/web/bench_webgl.py [--repeats 20] [--data-dir data] [--gpu]
+
+``fps_512_baked`` in the JSON is 1000 / the baked 512 px frame's median, with ``on_a_gpu``
+from the renderer string.
 """
 
 from __future__ import annotations
@@ -159,6 +163,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data-dir", type=Path, default=REPO / "data", help="fetched data dir")
     ap.add_argument("--material", default="gold-metallic-paint")
     ap.add_argument("--out", type=Path, default=RESULTS / "web_webgl.json")
+    ap.add_argument(
+        "--gpu",
+        action="store_true",
+        help="let Chromium use the machine's GPU (ANGLE's default backend) instead of forcing "
+        "SwiftShader: the 60 fps at 512x512 check; the JSON's renderer says what ran",
+    )
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
     from tqdm import tqdm
@@ -170,7 +180,11 @@ def main(argv: list[str] | None = None) -> int:
     out["machine"] = {"cpus": os.cpu_count(), "platform": platform.platform()}
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            flags = CHROMIUM_ARGS
+            if args.gpu:
+                flags = [f for f in CHROMIUM_ARGS if "swiftshader" not in f]
+                flags += ["--ignore-gpu-blocklist", "--enable-gpu-rasterization"]
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=flags)
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             page.goto(url + "/harness.html")
             frames = {}
@@ -180,6 +194,12 @@ def main(argv: list[str] | None = None) -> int:
                 out["renderer"] = r["renderer"]
                 frames[f"{variant}@{size}"] = {"first_draw_ms": r["first"], **_summary(r["times"])}
             out["frames"] = frames
+            baked512 = frames["baked@512"]["median_ms"]
+            out["fps_512_baked"] = {
+                "fps": 1000.0 / baked512 if baked512 > 0 else None,
+                "goal": "60 fps at 512x512 on a GPU",
+                "on_a_gpu": "swiftshader" not in out["renderer"].lower(),
+            }
             a, b = "blue-acrylic", args.material
             page.goto(f"{url}/?a={a}&b={b}&t=0", wait_until="commit")
             page.wait_for_function("document.body.dataset.ready === '1'")

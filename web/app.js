@@ -52,8 +52,8 @@ function syncUrl() {
 }
 
 /** URL_DELAY_MS after the last call, syncUrl once: a slider drag changes the state on every
- * input event, and each history.replaceState costs the browser about a frame (it delayed the
- * slider's next image by ~13 ms on SwiftShader), so the URL follows once the slider rests. */
+ * input event, and each history.replaceState delayed the slider's next preview (timed in the
+ * page on SwiftShader, docs/benchmarks.md, Web), so the URL follows once the slider rests. */
 const URL_DELAY_MS = 250;
 /** @type {ReturnType<typeof setTimeout> | undefined} */
 let urlTimer;

@@ -89,10 +89,10 @@ def default_rasterizer_threads(cpus: int | None = None) -> int | None:
     default, one per CPU) on bigger ones. Measured on 2 shared cores (docs/benchmarks.md,
     Server; ``benchmarks/server_ab.py``), 8 concurrent warm 256 px renders, interleaved rounds:
     0 threads gave 10 to 22 % more requests per second and 13 to 23 % less server CPU per
-    request than 2 (the frame no
-    longer shares the 2 cores with 2 more threads it is handed to and waited for). One request
-    at a time, and cold (uniform-block) renders, are slower with 0 (512 px: 19 ms against 12
-    ms). Bigger machines are not measured, so Mesa's default stays there."""
+    request than 2 (the frame no longer shares the 2 cores with 2 more threads it is handed to
+    and waited for). One request at a time, and cold (uniform-block) renders, are slower with 0
+    (512 px: 19 ms against 12 ms). Bigger machines are not measured, so Mesa's default stays
+    there."""
     cpus = os.cpu_count() if cpus is None else cpus
     return 0 if cpus is not None and cpus <= 2 else None
 

@@ -19,13 +19,13 @@ import { note, message, busy } from "./status.js";
 /** @typedef {import("../gl/pack.js").Nbrdf} Nbrdf */
 
 const STRIP_STEPS = 7;
+const STRIP_SIZE = 96;
 /** slider positions decoded ahead: t = k / GRID_STEPS, k = 0..GRID_STEPS (the slider's step) */
 const GRID_STEPS = 100;
 /** POST /api/interpolate takes at most this many t values */
 const MAX_T_PER_REQUEST = 64;
 
 /** @typedef {{nbrdf: Nbrdf, latent: number[] | null, flags: Record<string, unknown>}} Decoded */
-const STRIP_SIZE = 96;
 
 /** @param {string} id */
 const $ = (id) => /** @type {any} */ (document.getElementById(id));

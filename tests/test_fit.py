@@ -22,6 +22,8 @@ SMALL = dict(
     batch_size=1024,
     lr=5e-3,
     patience=None,
+    init="torch",  # the small fits' recipe, fixed here (the defaults are for 8e5 pairs)
+    adam_beta2=0.999,
     progress=False,
 )
 

@@ -2,7 +2,8 @@
 init) against the recommended optimiser recipe, run by the same code on the same training and
 held-out sets (Rusinkiewicz sampling), both on the paper's loss (Eq. 1 alone: this compares
 optimisers, not losses), plus the recommended default (haze term, straight-through gradient) for
-its wall time.
+its wall time and its own time to the paper recipe's held-out Eq. 1 loss (it optimises Eq. 1
+plus the haze term, so it may end above that loss on Eq. 1 alone).
 
 Speed-up = (paper recipe's seconds for the epochs it ran) / (seconds the recommended recipe
 needs to reach the paper recipe's final held-out loss). When ``--paper-epochs`` is below 100
@@ -48,6 +49,7 @@ def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -
         default = fit_sets([d_train], [d_held], d_cfg, desc=f"{src.name} ours-default")
         target = paper.heldout_eq1[0]
         hit = next((h["seconds"] for h in fast.history if h["heldout_eq1"][0] <= target), None)
+        d_hit = next((h["seconds"] for h in default.history if h["heldout_eq1"][0] <= target), None)
         row = {
             "data_seconds": round(data_s, 2),
             "paper_seconds": round(paper.seconds, 2),
@@ -64,11 +66,15 @@ def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -
             "speedup_to_paper_loss": round(paper.seconds / hit, 2) if hit else None,
             "default_seconds": round(default.seconds, 2),
             "default_heldout_eq1": default.heldout_eq1[0],
+            "default_curve": [(h["seconds"], h["heldout_eq1"][0]) for h in default.history],
+            "default_seconds_to_paper_loss": d_hit,
+            "default_speedup_to_paper_loss": round(paper.seconds / d_hit, 2) if d_hit else None,
         }
         print(json.dumps({k: v for k, v in row.items() if "curve" not in k}), flush=True)
         doc["materials"][src.name] = row
         rows = list(doc["materials"].values())
         hits = [r["speedup_to_paper_loss"] for r in rows]
+        d_hits = [r.get("default_speedup_to_paper_loss") for r in rows]
         doc["summary"] = {
             "median_paper_seconds": float(np.median([r["paper_seconds"] for r in rows])),
             "paper_epochs_run": sorted({r["paper_epochs_run"] for r in rows}),
@@ -76,6 +82,8 @@ def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -
             "median_default_seconds": float(np.median([r["default_seconds"] for r in rows])),
             "median_speedup_to_paper_loss": float(np.median([h or 0.0 for h in hits])),
             "ours_reaches_paper_loss_on": sum(h is not None for h in hits),
+            "median_default_speedup_to_paper_loss": float(np.median([h or 0.0 for h in d_hits])),
+            "default_reaches_paper_loss_on": sum(h is not None for h in d_hits),
             "n": len(rows),
             "threads": 2,
         }
@@ -94,14 +102,19 @@ def chart(doc: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for j, (name, r) in enumerate(sorted(doc["materials"].items())):
         color = f"C{j}"
-        for key, style in (("paper_curve", ":"), ("ours_curve", "-")):
+        for key, style in (("paper_curve", ":"), ("ours_curve", "-"), ("default_curve", "--")):
+            if not r.get(key):
+                continue
             t, loss = zip(*r[key])
             ax.plot(t, loss, style, color=color, label=f"{name} {key.split('_')[0]}")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("seconds (2 CPU threads)")
     ax.set_ylabel("held-out loss (Eq. 1)")
-    ax.set_title("Time to accuracy: paper recipe (dotted) vs recommended (solid)")
+    ax.set_title(
+        "Time to accuracy: paper recipe (dotted), ours on Eq. 1 (solid), default (dashed)",
+        fontsize=9,
+    )
     ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

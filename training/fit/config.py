@@ -35,15 +35,19 @@ class FitConfig:
     """hidden layer widths; (21, 21) is the paper's 675-weight network"""
     anisotropic: bool = False
     """keep phi_h in the network input and sample it ("hd6-aniso")"""
-    max_epochs: int = 20
+    max_epochs: int = 60
     """upper bound on passes over the training set"""
-    batch_size: int = 1024
-    """pairs per optimiser step"""
-    lr: float = 2e-3
+    batch_size: int = 8192
+    """pairs per optimiser step (large batches: a step costs little more than at 512, see
+    docs/benchmarks.md, Fitting speed)"""
+    lr: float = 2e-2
     """Adam learning rate (the peak rate for 'onecycle')"""
+    adam_beta2: float = 0.99
+    """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
+    large-batch one-cycle recipe take its high peak rate (benchmarks/fit_speed.json)"""
     schedule: str = "onecycle"
     """learning-rate schedule over max_epochs: 'constant', 'onecycle' or 'cosine'"""
-    patience: int | None = 4
+    patience: int | None = None
     """stop after this many epochs without a held-out improvement of min_delta (None: never)"""
     min_delta: float = 1e-3
     """relative held-out improvement that counts for patience"""
@@ -51,7 +55,7 @@ class FitConfig:
     """stop as soon as the held-out loss is at or below this (for time-to-accuracy runs)"""
     time_limit: float | None = None
     """stop after this many seconds of training (None: no limit)"""
-    init: str = "torch"
+    init: str = "glorot"
     """weight init: 'torch' (Kaiming-uniform, nn.Linear default) or 'glorot' (Keras default,
     zero biases)"""
     straight_through: bool = True
@@ -90,6 +94,7 @@ class FitConfig:
         need(1 <= self.max_epochs <= 10_000, "max_epochs must be in [1, 10000]")
         need(1 <= self.batch_size <= 10_000_000, "batch_size must be in [1, 1e7]")
         need(0 < self.lr < 10, "lr must be in (0, 10)")
+        need(0 < self.adam_beta2 < 1, "adam_beta2 must be in (0, 1)")
         need(self.haze_eps is None or 1e-8 <= self.haze_eps <= 1.0, "haze_eps: [1e-8, 1]")
         need(0 <= self.haze_weight <= 100, "haze_weight must be in [0, 100]")
         need(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}")
@@ -107,6 +112,7 @@ PAPER_RECIPE = dict(
     haze_eps=None,
     batch_size=512,
     lr=5e-4,
+    adam_beta2=0.999,
     schedule="constant",
     max_epochs=100,
     patience=None,

@@ -21,6 +21,7 @@ from torch import Tensor
 
 from training.fit.config import FitConfig
 from training.fit.dataset import TrainingSet
+from training.fit.step import loss_and_grad
 from training.model import NBRDF, batched_raw, expm1_relu, flatten, n_weights, unflatten
 
 
@@ -174,7 +175,7 @@ def fit_sets(
             f"init weights have shape {tuple(p0.shape)}, expected {(k, n_weights(hidden))}"
         )
     flat = torch.nn.Parameter(p0.detach().clone().float().to(dev))
-    opt = torch.optim.Adam([flat], lr=cfg.lr)
+    opt = torch.optim.Adam([flat], lr=cfg.lr, betas=(0.9, cfg.adam_beta2))
     bs = min(cfg.batch_size, n)
     steps = math.ceil(n / bs)
     sched = _scheduler(opt, cfg, steps)
@@ -186,36 +187,29 @@ def fit_sets(
     t0 = time.perf_counter()
     bar = tqdm(range(1, cfg.max_epochs + 1), desc=desc, disable=not cfg.progress, unit="epoch")
     epoch = 0
-    # one (K, N, 10 or 13) array [x | cos_i | target | haze target]: each epoch shuffles it
-    # with one gather, and the batches are slices of that copy (the same batches as indexing
-    # each batch by the permutation, without three random gathers per step: at batch 16384
-    # those were a quarter of the step's time)
+    # one (K, N, 10 or 13) array [x | cos_i | target | haze target]; each step gathers its
+    # batch (the epoch's permutation, sliced) with one gather and transposes it to the
+    # feature-major (K, 10 or 13, batch) layout of ``training.fit.step``, whose hand-written
+    # forward and backward pass (checked against autograd in tests/test_fit_step.py) take a
+    # third to a half of autograd's time on these networks
     packed = torch.cat([x, c, t] + ([] if th is None else [th]), dim=2)
     del x, c, t, th
+    haze_eps = None if packed.shape[2] == 10 else cfg.haze_eps
     for epoch in bar:
         perm = torch.randperm(n, generator=gen).to(dev)
         progress = (epoch - 1) / cfg.max_epochs
         ramp = min(1.0, max(0.0, (progress - cfg.haze_start) / 0.2))
         run = torch.zeros(k, device=dev)
-        shuffled = packed[:, perm]
         for s in range(0, n, bs):
-            batch = shuffled[:, s : s + bs]
-            raw = batched_raw(unflatten(flat, hidden), batch[..., :6])
-            per, _ = objective(
-                train_activation(raw, cfg.straight_through),
-                batch[..., 6:7],
-                batch[..., 7:10],
-                batch[..., 10:13] if packed.shape[2] > 10 else None,
-                cfg,
-                ramp,
-            )  # (K,)
-            opt.zero_grad(set_to_none=True)
-            per.sum().backward()
+            batch = packed[:, perm[s : s + bs]].transpose(1, 2).contiguous()
+            per, grad = loss_and_grad(
+                flat, hidden, batch, cfg.straight_through, haze_eps, ramp * cfg.haze_weight
+            )  # (K,), (K, P)
+            flat.grad = grad
             opt.step()
             if sched is not None:
                 sched.step()
-            run += per.detach() * batch.shape[1]
-        del shuffled
+            run += per * batch.shape[2]
         train_loss = (run / n).cpu()
         held, held_eq1 = (v.cpu() for v in _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg))
         better = held < best.cpu() * (1 - cfg.min_delta)

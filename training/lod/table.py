@@ -82,6 +82,8 @@ class TableConfig:
             lr=self.lr,
             schedule="onecycle",
             patience=None,
+            init="torch",  # the reduced recipe as the committed tables were made (the
+            adam_beta2=0.999,  # defaults of nbrdf fit changed since, see docs/benchmarks.md)
             seed=self.seed,
             progress=True,
             threads=self.threads,

@@ -14,6 +14,10 @@ import json
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+# the default recipe of FitConfig when this check ran (it changed since: docs/benchmarks.md)
+OLD_DEFAULT = dict(
+    batch_size=1024, lr=2e-3, max_epochs=20, patience=4, init="torch", adam_beta2=0.999
+)
 
 
 def main() -> None:
@@ -35,6 +39,7 @@ def main() -> None:
     for spec in args.materials:
         src = open_source(spec)
         base = dict(
+            OLD_DEFAULT,
             seed=args.seed,
             sampling="rusinkiewicz",
             haze_eps=None,
@@ -44,7 +49,8 @@ def main() -> None:
         train, held = sets_for(src.brdf, FitConfig(**base), src.spec)
         row = {}
         for init in ("torch", "glorot"):
-            r = fit_sets([train], [held], FitConfig(**base, init=init), desc=f"{src.name} {init}")
+            cfg = FitConfig(**{**base, "init": init})
+            r = fit_sets([train], [held], cfg, desc=f"{src.name} {init}")
             row[init] = {
                 "heldout_eq1": r.heldout_eq1[0],
                 "seconds": round(r.seconds, 1),

@@ -18,6 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
+OLD_BASE = dict(batch_size=1024, lr=2e-3, max_epochs=20, patience=4, init="torch", adam_beta2=0.999)
+"""FitConfig's defaults when the first recipes below were swept; every recipe is applied on top of
+this (the defaults changed since, docs/benchmarks.md), so each name keeps meaning what it did"""
+
+B8192 = dict(batch_size=8192, patience=None, init="glorot", haze_eps=None)
+"""the large-batch recipes of the beta2 sweep (Eq. 1 alone)"""
+
 RECIPES = {
     "paper": dict(
         batch_size=512, lr=5e-4, schedule="constant", max_epochs=100, patience=None, init="glorot"
@@ -50,6 +57,24 @@ RECIPES = {
     "hemi_oc_b2048_3e-3_e20": dict(
         batch_size=2048, lr=3e-3, max_epochs=20, patience=None, sampling="hemisphere"
     ),
+    # the beta2 sweep that led to today's default (docs/benchmarks.md, Fitting speed)
+    "eq1_paper100": dict(
+        batch_size=512,
+        lr=5e-4,
+        schedule="constant",
+        max_epochs=100,
+        patience=None,
+        init="glorot",
+        haze_eps=None,
+        straight_through=False,
+    ),
+    "b8192_7e-3_e20_b2_0.999": dict(B8192, lr=7e-3, max_epochs=20, adam_beta2=0.999),
+    "b8192_7e-3_e20_b2_0.99": dict(B8192, lr=7e-3, max_epochs=20, adam_beta2=0.99),
+    "b8192_7e-3_e60_b2_0.999": dict(B8192, lr=7e-3, max_epochs=60, adam_beta2=0.999),
+    "b8192_7e-3_e60_b2_0.99": dict(B8192, lr=7e-3, max_epochs=60, adam_beta2=0.99),
+    "b8192_1.2e-2_e60_b2_0.99": dict(B8192, lr=1.2e-2, max_epochs=60, adam_beta2=0.99),
+    "b8192_2e-2_e60_b2_0.99": dict(B8192, lr=2e-2, max_epochs=60, adam_beta2=0.99),
+    "b8192_2e-2_e60_b2_0.999": dict(B8192, lr=2e-2, max_epochs=60, adam_beta2=0.999),
 }
 
 
@@ -102,7 +127,7 @@ def one(job: tuple[str, str, str]) -> dict:
     torch.set_num_threads(2)
     npz, recipe, device = job
     data = np.load(npz)
-    opts = dict(RECIPES[recipe])
+    opts = {**OLD_BASE, **RECIPES[recipe]}
     cfg = FitConfig(progress=False, device=device, **opts)
     data_seed = 0  # the cache was sampled with FitConfig().seed
     if cfg.sampling == "mixed":  # regenerate from the two cached halves

@@ -51,16 +51,22 @@ def speed() -> None:
     if not doc:
         return
     print(
-        "| material | paper recipe: epochs, s, held-out Eq. 1 | ours (Eq. 1): s, held-out | "
-        "ours reaches paper loss at (s) | speed-up | default (haze) s |"
+        "| material | paper recipe, 100 epochs: s, held-out Eq. 1 | ours on Eq. 1, 60 epochs: s, "
+        "held-out Eq. 1 | ours reaches the paper's loss at | speed-up | default (haze term): s, "
+        "held-out Eq. 1, reaches the paper's loss at |"
     )
     print("|---|---|---|---|---|---|")
     for name, r in sorted(doc["materials"].items()):
+        hit, d_hit = r["ours_seconds_to_paper_loss"], r.get("default_seconds_to_paper_loss")
+        ours_at = f"{hit:.1f} s" if hit else "never"
+        speedup = f"**{r['speedup_to_paper_loss']:.1f}x**" if hit else "-"
+        default_at = "never"
+        if d_hit:
+            default_at = f"{d_hit:.1f} s ({r['default_speedup_to_paper_loss']:.0f}x)"
         print(
-            f"| {name} | {r['paper_epochs_run']}, {r['paper_seconds']:.1f}, "
-            f"{r['paper_heldout_eq1']:.5f} | {r['ours_seconds']:.1f}, "
-            f"{r['ours_heldout_eq1']:.5f} | {r['ours_seconds_to_paper_loss']} | "
-            f"{r['speedup_to_paper_loss']} | {r['default_seconds']:.1f} |"
+            f"| {name} | {r['paper_seconds']:.1f} s, {r['paper_heldout_eq1']:.5f} | "
+            f"{r['ours_seconds']:.1f} s, {r['ours_heldout_eq1']:.5f} | {ours_at} | {speedup} | "
+            f"{r['default_seconds']:.1f} s, {r['default_heldout_eq1']:.5f}, {default_at} |"
         )
     print()
     print("Summary:", json.dumps(doc["summary"]))

@@ -43,6 +43,10 @@ def test_fit_options_reach_the_report(tmp_path):
         "1",
         "--haze-eps",
         "none",
+        "--init",
+        "torch",
+        "--adam-beta2",
+        "0.95",
     )
     assert rc == 0
     from training.formats import load_weights
@@ -54,6 +58,7 @@ def test_fit_options_reach_the_report(tmp_path):
     assert opts["batch_size"] == 256 and opts["lr"] == 0.002 and opts["schedule"] == "cosine"
     assert opts["samples"] == 3000 and opts["max_epochs"] == 2 and opts["threads"] == 1
     assert opts["haze_eps"] is None and rep["heldout_loss"] == rep["heldout_eq1"]
+    assert opts["init"] == "torch" and opts["adam_beta2"] == 0.95
     assert rep["n_weights"] == 6 * 8 + 8 + 8 * 8 + 8 + 8 * 3 + 3
     assert rep["source_kind"] == "analytic" and len(rep["source_sha256"]) == 64
     rc, out = _fit(
@@ -81,6 +86,7 @@ def test_fit_paper_recipe_and_anisotropic_flag(tmp_path):
     assert rep["options"]["anisotropic"] is True
     assert rep["options"]["batch_size"] == 512 and rep["options"]["lr"] == 5e-4
     assert rep["options"]["max_epochs"] == 1 and rep["options"]["patience"] is None
+    assert rep["options"]["init"] == "glorot" and rep["options"]["adam_beta2"] == 0.999
     from training.formats import load_weights
 
     assert load_weights(out).anisotropic
@@ -155,12 +161,21 @@ def test_bad_files_clear_error_no_output(tmp_path, capsys, name, data, message):
         ("phong:n=3", [], "unknown BRDF model"),
         ("lambert", ["--device", "nonexistent-device"], "--device"),
         ("no-such-material-xyz", ["--data-dir", "/nonexistent"], "unknown material"),
+        ("lambert", ["--adam-beta2", "1.5"], "adam_beta2"),
     ],
 )
 def test_bad_sources_and_options(tmp_path, capsys, source, extra, message):
     rc, out = _fit(tmp_path, source, *extra)
     assert rc == 1 and not out.exists()
     assert message in capsys.readouterr().err
+
+
+def test_few_steps_per_epoch_warns(tmp_path, capsys):
+    rc, out = _fit(tmp_path, "lambert")  # 3000 pairs at the default batch of 8192: 1 step
+    assert rc == 0 and out.is_file()
+    assert "1 optimiser step(s) per epoch" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--batch-size", "128", name="b.nbrdf.json")
+    assert rc == 0 and "optimiser step" not in capsys.readouterr().err
 
 
 def test_bad_output_suffix_and_bad_hidden(tmp_path, capsys):

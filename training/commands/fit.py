@@ -84,15 +84,27 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         "--patience",
         type=_positive_int,
         default=None,
-        help=f"early stopping: epochs without held-out improvement (default "
-        f"{d.patience}; paper recipe: none)",
+        help="early stopping: epochs without held-out improvement (default: none, the "
+        "schedule runs out; paper recipe: none)",
+    )
+    p.add_argument(
+        "--init",
+        choices=["torch", "glorot"],
+        default=None,
+        help=f"weight init (default {d.init}; paper recipe glorot)",
+    )
+    p.add_argument(
+        "--adam-beta2",
+        type=float,
+        default=None,
+        help=f"Adam's second-moment decay (default {d.adam_beta2}; paper recipe 0.999)",
     )
     p.add_argument(
         "--recipe",
         choices=["recommended", "paper"],
         default="recommended",
-        help="defaults of the five options above: 'recommended' or 'paper' (batch "
-        "512, lr 5e-4, constant, 100 epochs, no early stopping, Keras init); "
+        help="defaults of the seven options above: 'recommended' or 'paper' (batch "
+        "512, lr 5e-4, constant, 100 epochs, no early stopping, Keras init, beta2 0.999); "
         "options given explicitly win",
     )
     p.add_argument(
@@ -143,7 +155,7 @@ def config_from_args(args):
         kw.update(PAPER_RECIPE)
     if args.straight_through is not None:
         kw["straight_through"] = args.straight_through
-    for key in ("max_epochs", "batch_size", "lr", "schedule", "patience"):
+    for key in ("max_epochs", "batch_size", "lr", "schedule", "patience", "init", "adam_beta2"):
         if getattr(args, key) is not None:
             kw[key] = getattr(args, key)
     if args.device != "cpu":
@@ -153,7 +165,17 @@ def config_from_args(args):
             torch.empty(1, device=args.device)
         except Exception as e:
             raise ValueError(f"--device {args.device!r} is not usable here ({e})") from None
-    return FitConfig(**kw).validate()
+    cfg = FitConfig(**kw).validate()
+    steps = -(-cfg.samples // cfg.batch_size)
+    if steps < 20:
+        print(
+            f"warning: {cfg.samples} pairs at batch {cfg.batch_size} give {steps} optimiser "
+            f"step(s) per epoch (the default recipe is tuned for {FitConfig().samples} pairs: "
+            f"{-(-FitConfig().samples // FitConfig().batch_size)} steps); a smaller --batch-size "
+            "fits small sets better",
+            file=sys.stderr,
+        )
+    return cfg
 
 
 def register(sub: argparse._SubParsersAction) -> None:

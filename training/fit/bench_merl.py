@@ -110,6 +110,8 @@ def run_batch(names, data_dir: Path, out: Path, epochs: int, cfg: FitConfig) -> 
         "one_at_a_time_per_minute": 60 * len(sets) / t_one,
         "batch_per_minute": 60 * len(sets) / batch.seconds,
         "speedup": t_one / batch.seconds,
+        "pairs_one": [len(t) for t, _ in sets],
+        "pairs_batch": min(len(t) for t, _ in sets),
         "heldout_one": [r.heldout_loss[0] for r in one],
         "heldout_batch": batch.heldout_loss,
     }

@@ -87,6 +87,11 @@ def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -
             "n": len(rows),
             "threads": 2,
         }
+        doc["recipes"] = {
+            "paper": paper_config(max_epochs=paper_epochs, seed=seed).to_dict(),
+            "ours": FitConfig(**base).to_dict(),
+            "default": FitConfig(seed=seed).to_dict(),
+        }
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(doc, indent=1))
         chart(doc, out.with_suffix(".png"))

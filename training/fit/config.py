@@ -38,13 +38,14 @@ class FitConfig:
     max_epochs: int = 60
     """upper bound on passes over the training set"""
     batch_size: int = 8192
-    """pairs per optimiser step (large batches: a step costs little more than at 512, see
+    """pairs per optimiser step (a step of 8192 pairs costs about 4 times one of 512 here:
     docs/benchmarks.md, Fitting speed)"""
     lr: float = 2e-2
     """Adam learning rate (the peak rate for 'onecycle')"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
-    large-batch one-cycle recipe take its high peak rate (benchmarks/fit_speed.json)"""
+    large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
+    benchmarks/fit_recipe_sweep.py, docs/benchmarks.md, Fitting speed)"""
     schedule: str = "onecycle"
     """learning-rate schedule over max_epochs: 'constant', 'onecycle' or 'cosine'"""
     patience: int | None = None
@@ -59,13 +60,13 @@ class FitConfig:
     """weight init: 'torch' (Kaiming-uniform, nn.Linear default) or 'glorot' (Keras default,
     zero biases)"""
     straight_through: bool = True
-    """train through the output clamp (default since the size sweep: the 5 RGL materials'
-    21x21 fits score mean SSIM 0.982 with it against 0.976 without, docs/benchmarks.md): the
-    forward value stays max(exp(x) - 1, 0), but the
-    gradient is that of exp(x) - 1 everywhere, so an output channel whose pre-activation is
-    negative on every pair (dead at init or during training: zero gradient, stuck at f = 0)
-    still learns. Small networks need it: with seed 0 and the 'torch' init, the (w, w)
-    networks of widths 4 to 16 start with an output channel dead on > 99 % of pairs"""
+    """train through the output clamp (default since the size sweep; with the recipe of then,
+    the 5 RGL materials' 21x21 fits scored mean SSIM 0.982 with it against 0.976 without,
+    docs/benchmarks.md): the forward value stays max(exp(x) - 1, 0), but the gradient is that
+    of exp(x) - 1 everywhere, so an output channel whose pre-activation is negative on every
+    pair (dead at init or during training: zero gradient, stuck at f = 0) still learns. Small
+    networks need it: with seed 0 and the 'torch' init, the (w, w) networks of widths 4 to 16
+    start with an output channel dead on > 99 % of pairs"""
     seed: int = 0
     """seeds the samples, the held-out set, the init and the batch order"""
     device: str = "cpu"

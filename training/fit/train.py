@@ -3,9 +3,11 @@ paper's Eq. 1, mean over pairs and channels of
 
     | log(1 + f_true cos theta_i) - log(1 + f_pred cos theta_i) |,
 
-with early stopping on a held-out set. The K networks are one stacked (K, P) parameter
+(plus the optional haze term), keeping the weights with the lowest held-out objective and, with
+``patience``, stopping early. The K networks are one stacked (K, P) parameter
 (``training.model``); the loss is the sum of the K per-material means, and Adam is
-element-wise, so each material trains exactly as it would alone.
+element-wise, so each material trains as it would alone (up to float summation order, and on
+the first N pairs of its set, N the shortest set's length).
 """
 
 from __future__ import annotations
@@ -50,8 +52,9 @@ def objective(
 
 
 def train_activation(raw: Tensor, straight_through: bool) -> Tensor:
-    """Output activation of the training step: ``expm1_relu``, or with ``straight_through``
-    the same values with the gradient of expm1 (the clamp passes gradients)."""
+    """The training output activation as an autograd expression (the reference that
+    ``training.fit.step`` is tested against): ``expm1_relu``, or with ``straight_through`` the
+    same values with the gradient of expm1 (the clamp passes gradients)."""
     if not straight_through:
         return expm1_relu(raw)
     e = torch.expm1(raw)
@@ -191,10 +194,9 @@ def fit_sets(
     # batch (the epoch's permutation, sliced) with one gather and transposes it to the
     # feature-major (K, 10 or 13, batch) layout of ``training.fit.step``, whose hand-written
     # forward and backward pass (checked against autograd in tests/test_fit_step.py) take a
-    # third to a half of autograd's time on these networks
+    # 0.6 to 0.85 of autograd's time per epoch here (docs/benchmarks.md, Fitting speed)
     packed = torch.cat([x, c, t] + ([] if th is None else [th]), dim=2)
     del x, c, t, th
-    haze_eps = None if packed.shape[2] == 10 else cfg.haze_eps
     for epoch in bar:
         perm = torch.randperm(n, generator=gen).to(dev)
         progress = (epoch - 1) / cfg.max_epochs
@@ -203,7 +205,7 @@ def fit_sets(
         for s in range(0, n, bs):
             batch = packed[:, perm[s : s + bs]].transpose(1, 2).contiguous()
             per, grad = loss_and_grad(
-                flat, hidden, batch, cfg.straight_through, haze_eps, ramp * cfg.haze_weight
+                flat, hidden, batch, cfg.straight_through, cfg.haze_eps, ramp * cfg.haze_weight
             )  # (K,), (K, P)
             flat.grad = grad
             opt.step()

@@ -239,6 +239,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     bench.add_argument("--epochs", type=_positive_int, default=10, help="batch: fixed epochs")
     bench.add_argument("--size", type=_positive_int, default=128, help="render size")
+    bench.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="speed: seed of both recipes (pairs, held-out set, init, batch order)",
+    )
     bench.add_argument("--out", type=Path, default=None, help="JSON path (PNG beside it)")
     bench.add_argument(
         "--threads", type=_positive_int, default=2, help="torch threads (accuracy, merl, sizes)"
@@ -319,7 +325,7 @@ def cmd_bench(args) -> int:
     if args.which == "speed":
         from training.fit import bench_speed
 
-        bench_speed.run(rgl, out, args.paper_epochs)
+        bench_speed.run(rgl, out, args.paper_epochs, seed=args.seed)
     elif args.which == "accuracy":
         from training.fit import bench_accuracy
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from conftest import NARROW, WIDE
 from pixels import read_canvas, webgl_render
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 A, B = "blue-acrylic", "gold-metallic-paint"
 
@@ -18,7 +19,25 @@ def rendered(page, selector: str, key_prefix: str, baked: bool = False) -> None:
     """Wait until the canvas shows a draw of ``key_prefix`` (and, if asked, with baked weights)."""
     cond = f"(c => c && (c.dataset.rendered || '').startsWith({key_prefix!r} + '#')"
     cond += " && c.dataset.variant === 'baked')" if baked else ")"
-    page.wait_for_function(f"{cond}(document.querySelector({selector!r}))")
+    try:
+        page.wait_for_function(f"{cond}(document.querySelector({selector!r}))")
+    except PlaywrightTimeout:
+        # an intermittent 60 s hang of the slider tests (cause not found yet): say what the
+        # page was doing, so that the next failure can be read
+        state = page.evaluate(
+            "(sel) => { const c = document.querySelector(sel); const i = window.nbrdf?.interp;"
+            " return { dataset: c ? {...c.dataset} : null, visibility: document.visibilityState,"
+            " interp: i ? { busy: i.latentBusy, next: i.latentNext && i.latentNext.t,"
+            " seq: i.seq, shownSeq: i.shownSeq, shown: i.shown, grid: i.grid.size } : null,"
+            " requests: performance.getEntriesByType('resource')"
+            ".filter((e) => e.name.includes('/api/')).slice(-6)"
+            ".map((e) => [e.name.split('/api/')[1], Math.round(e.startTime),"
+            " Math.round(e.responseEnd)]) }; }",
+            selector,
+        )
+        raise AssertionError(
+            f"{selector} never showed {key_prefix!r} (baked={baked}): {state}"
+        ) from None
 
 
 def test_map_shows_every_material(open_page, server):

@@ -30,8 +30,20 @@ def _positive_int(text: str) -> int:
     return v
 
 
+RECIPE_OPTIONS = {
+    "max_epochs": (dict(type=_positive_int), "epoch limit"),
+    "batch_size": (dict(type=_positive_int), "pairs per step"),
+    "lr": (dict(type=float), "Adam (peak) learning rate"),
+    "schedule": (dict(choices=["constant", "onecycle", "cosine"]), "learning-rate schedule"),
+    "patience": (dict(type=_positive_int), "early stopping: epochs without held-out gain"),
+    "init": (dict(choices=["torch", "glorot"]), "weight init"),
+    "adam_beta2": (dict(type=float), "Adam's second-moment decay"),
+}
+"""the options that --recipe sets: FitConfig field -> (argparse keywords, what it is)"""
+
+
 def _add_fit_options(p: argparse.ArgumentParser) -> None:
-    from training.fit.config import FitConfig
+    from training.fit.config import PAPER_RECIPE, FitConfig
 
     d = FitConfig()
     p.add_argument(
@@ -56,56 +68,21 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--hidden", type=_hidden, default=d.hidden, help="hidden widths (default 21,21)")
     p.add_argument("--anisotropic", action="store_true", help="fit phi_h too (hd6-aniso input)")
-    p.add_argument(
-        "--max-epochs",
-        type=_positive_int,
-        default=None,
-        help=f"epoch limit (default {d.max_epochs}; paper recipe 100)",
-    )
-    p.add_argument(
-        "--batch-size",
-        type=_positive_int,
-        default=None,
-        help=f"pairs per step (default {d.batch_size}; paper recipe 512)",
-    )
-    p.add_argument(
-        "--lr",
-        type=float,
-        default=None,
-        help=f"Adam (peak) learning rate (default {d.lr}; paper recipe 5e-4)",
-    )
-    p.add_argument(
-        "--schedule",
-        choices=["constant", "onecycle", "cosine"],
-        default=None,
-        help=f"learning-rate schedule (default {d.schedule}; paper recipe constant)",
-    )
-    p.add_argument(
-        "--patience",
-        type=_positive_int,
-        default=None,
-        help="early stopping: epochs without held-out improvement (default: none, the "
-        "schedule runs out; paper recipe: none)",
-    )
-    p.add_argument(
-        "--init",
-        choices=["torch", "glorot"],
-        default=None,
-        help=f"weight init (default {d.init}; paper recipe glorot)",
-    )
-    p.add_argument(
-        "--adam-beta2",
-        type=float,
-        default=None,
-        help=f"Adam's second-moment decay (default {d.adam_beta2}; paper recipe 0.999)",
-    )
+    for key, (kw, what) in RECIPE_OPTIONS.items():
+        ours, paper = getattr(d, key), PAPER_RECIPE[key]
+        p.add_argument(
+            "--" + key.replace("_", "-"),
+            default=None,  # so that --recipe can fill it and an explicit value wins
+            help=f"{what} (default {'none' if ours is None else ours}; paper recipe "
+            f"{'none' if paper is None else paper})",
+            **kw,
+        )
     p.add_argument(
         "--recipe",
         choices=["recommended", "paper"],
         default="recommended",
-        help="defaults of the seven options above: 'recommended' or 'paper' (batch "
-        "512, lr 5e-4, constant, 100 epochs, no early stopping, Keras init, beta2 0.999); "
-        "options given explicitly win",
+        help="defaults of the seven options above: 'recommended' or 'paper' (Sztrajman et "
+        "al.'s); options given explicitly win",
     )
     p.add_argument(
         "--straight-through",
@@ -155,7 +132,7 @@ def config_from_args(args):
         kw.update(PAPER_RECIPE)
     if args.straight_through is not None:
         kw["straight_through"] = args.straight_through
-    for key in ("max_epochs", "batch_size", "lr", "schedule", "patience", "init", "adam_beta2"):
+    for key in RECIPE_OPTIONS:
         if getattr(args, key) is not None:
             kw[key] = getattr(args, key)
     if args.device != "cpu":

@@ -193,8 +193,8 @@ def fit_sets(
     # one (K, N, 10 or 13) array [x | cos_i | target | haze target]; each step gathers its
     # batch (the epoch's permutation, sliced) with one gather and transposes it to the
     # feature-major (K, 10 or 13, batch) layout of ``training.fit.step``, whose hand-written
-    # forward and backward pass (checked against autograd in tests/test_fit_step.py) take a
-    # 0.6 to 0.85 of autograd's time per epoch here (docs/benchmarks.md, Fitting speed)
+    # forward and backward pass (checked against autograd in tests/test_fit_step.py) take
+    # 0.6 to 0.85 times autograd's time per epoch here (docs/benchmarks.md, Fitting speed)
     packed = torch.cat([x, c, t] + ([] if th is None else [th]), dim=2)
     del x, c, t, th
     for epoch in bar:

@@ -22,6 +22,20 @@ import numpy as np
 from training.fit.config import FitConfig, paper_config
 
 
+def _curve(res) -> list[tuple[float, float]]:
+    """(seconds, held-out Eq. 1) per epoch of a single-material FitResult."""
+    return [(h["seconds"], h["heldout_eq1"][0]) for h in res.history]
+
+
+def _seconds_to(res, target: float) -> float | None:
+    """Seconds at the end of the first epoch whose held-out Eq. 1 is at or below target."""
+    return next((t for t, loss in _curve(res) if loss <= target), None)
+
+
+def _ratio(paper_seconds: float, seconds: float | None) -> float | None:
+    return round(paper_seconds / seconds, 2) if seconds else None
+
+
 def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -> dict:
     import torch
 
@@ -48,27 +62,26 @@ def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -
         d_train, d_held = sets_for(src.brdf, d_cfg, src.spec)
         default = fit_sets([d_train], [d_held], d_cfg, desc=f"{src.name} ours-default")
         target = paper.heldout_eq1[0]
-        hit = next((h["seconds"] for h in fast.history if h["heldout_eq1"][0] <= target), None)
-        d_hit = next((h["seconds"] for h in default.history if h["heldout_eq1"][0] <= target), None)
+        hit, d_hit = _seconds_to(fast, target), _seconds_to(default, target)
         row = {
             "data_seconds": round(data_s, 2),
             "paper_seconds": round(paper.seconds, 2),
             "paper_epochs_run": paper.epochs,
             "paper_seconds_100_extrapolated": round(paper.seconds * 100 / paper.epochs, 2),
             "paper_heldout_eq1": target,
-            "paper_curve": [(h["seconds"], h["heldout_eq1"][0]) for h in paper.history],
+            "paper_curve": _curve(paper),
             "ours_seconds": round(fast.seconds, 2),
             "ours_epochs": fast.epochs,
             "ours_stopped": fast.stopped,
             "ours_heldout_eq1": fast.heldout_eq1[0],
-            "ours_curve": [(h["seconds"], h["heldout_eq1"][0]) for h in fast.history],
+            "ours_curve": _curve(fast),
             "ours_seconds_to_paper_loss": hit,
-            "speedup_to_paper_loss": round(paper.seconds / hit, 2) if hit else None,
+            "speedup_to_paper_loss": _ratio(paper.seconds, hit),
             "default_seconds": round(default.seconds, 2),
             "default_heldout_eq1": default.heldout_eq1[0],
-            "default_curve": [(h["seconds"], h["heldout_eq1"][0]) for h in default.history],
+            "default_curve": _curve(default),
             "default_seconds_to_paper_loss": d_hit,
-            "default_speedup_to_paper_loss": round(paper.seconds / d_hit, 2) if d_hit else None,
+            "default_speedup_to_paper_loss": _ratio(paper.seconds, d_hit),
         }
         print(json.dumps({k: v for k, v in row.items() if "curve" not in k}), flush=True)
         doc["materials"][src.name] = row

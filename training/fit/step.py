@@ -57,7 +57,8 @@ def loss_and_grad(
         d_fc = d_fc + haze_weight * torch.sign(rh) / (haze_eps + fc)
     g = d_fc * cos_i * (em1 + 1.0) * (1.0 / n)  # dL/dz of the output layer
     # threshold_backward(grad, x, 0) = grad where x > 0, else 0: the ReLU's own backward
-    # kernel, about 20 times faster here than multiplying by a boolean mask or torch.where
+    # kernel: 52 us against about 1 ms for a boolean-mask product or torch.where on a
+    # (21, 16384) batch in a scratch micro-benchmark on this machine
     if not straight_through:
         g = torch.ops.aten.threshold_backward(g, em1, 0.0)
     grads: list[Tensor] = []

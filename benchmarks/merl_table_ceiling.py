@@ -4,11 +4,15 @@ against the teacher network it was tabulated from, under the MERL-proxy protocol
 80 deg and the environment; SSIM the mean of the 5 views).
 
 The refit only ever sees the table (interpolated lookups, phi_d folded into [0, pi] by the
-format's reciprocity), so the table's own score is what a faithful refit can reach; the
-released networks are not exactly reciprocal, and near-mirrors lose most in the tabulation.
+format's reciprocity), so the table's own score is what a faithful refit can reach. The released
+networks are not exactly reciprocal, so three scores per material: the table as
+``MerlTable.tabulate`` writes it (the reciprocal mean of the network at each bin), the
+one-sided table of before (the network at phi_d in [0, pi) alone, ``reciprocal=False``), and
+the network's own reciprocal mean (f(wi, wo) + f(wo, wi)) / 2 as a continuous BRDF: roughly what
+any reciprocal representation, tabulated or not, can reach.
 
 Usage: python benchmarks/merl_table_ceiling.py [NAMES ...]   (default: the proxy's 10 names)
-Writes benchmarks/results/fit_merl_table.json (about 5 s per material).
+Writes benchmarks/results/fit_merl_table.json (about 15 s per material).
 """
 
 from __future__ import annotations
@@ -25,11 +29,22 @@ PROXY_10 = DEFAULT_MERL[:10]
 """the 10 materials of the MERL-proxy runs in docs/benchmarks.md"""
 
 
+class _ReciprocalMean:
+    """(f(wi, wo) + f(wo, wi)) / 2 of a BRDF ``fr`` ((N, 3) directions -> (N, 3) f_r)."""
+
+    def __init__(self, brdf):
+        self.brdf, self.name = brdf, f"{brdf.name}-reciprocal-mean"
+
+    def fr(self, wi, wo):
+        return 0.5 * (self.brdf.fr(wi, wo) + self.brdf.fr(wo, wi))
+
+
 def main() -> None:
     from training.evaluate import evaluate
-    from training.evaluate.protocol import ProtocolConfig
+    from training.evaluate.protocol import ProtocolConfig, render_views
     from training.formats import keras_h5, merl
 
+    proto = ProtocolConfig()
     ap = argparse.ArgumentParser()
     ap.add_argument("names", nargs="*", default=list(PROXY_10))
     ap.add_argument("--data-dir", type=Path, default=Path("data"))
@@ -42,23 +57,34 @@ def main() -> None:
     rows = {}
     for name in args.names:
         teacher = keras_h5.read(args.data_dir / "nbrdf" / "merl" / f"{name}.h5")
+        ref_views = render_views(teacher, proto)
+        tables = {}
         with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / f"{name}.binary"
-            merl.MerlTable.tabulate(teacher.fr, name=name).write(path)
-            table = merl.read(path)
-        s = evaluate(table, teacher, ProtocolConfig())["summary"]
+            for kind, reciprocal in (("table", True), ("one_sided", False)):
+                path = Path(tmp) / f"{name}.{kind}.binary"
+                merl.MerlTable.tabulate(teacher.fr, name=name, reciprocal=reciprocal).write(path)
+                tables[kind] = merl.read(path)
+        s = evaluate(tables["table"], teacher, proto, ref_views)["summary"]
+        one = evaluate(tables["one_sided"], teacher, proto, ref_views)["summary"]
+        mean = evaluate(_ReciprocalMean(teacher), teacher, proto, ref_views)["summary"]
         rows[name] = {
             "table_ssim": s["ssim"],
             "table_ssim_directional": s["ssim_directional"],
             "table_ssim_env": s["ssim_env"],
             "table_mae": s["mae"],
+            "one_sided_table_ssim": one["ssim"],
+            "reciprocal_mean_ssim": mean["ssim"],
             "refit_ssim": refits.get(name, {}).get("ssim"),
         }
-        print(f"{name:22s} table {s['ssim']:.4f}  refit {rows[name]['refit_ssim']}", flush=True)
+        print(
+            f"{name:22s} table {s['ssim']:.4f}  one-sided {one['ssim']:.4f}  "
+            f"reciprocal mean {mean['ssim']:.4f}  refit {rows[name]['refit_ssim']}",
+            flush=True,
+        )
     doc = {
         "command": "python benchmarks/merl_table_ceiling.py"
         + ("" if tuple(args.names) == PROXY_10 else " " + " ".join(args.names)),
-        "protocol": ProtocolConfig().__dict__,
+        "protocol": proto.__dict__,
         "materials": rows,
         "table_below_0.995": sorted(n for n, r in rows.items() if r["table_ssim"] < 0.995),
     }

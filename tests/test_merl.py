@@ -21,13 +21,13 @@ def test_file_layout(table_file, blue_acrylic):
     assert len(data) == 34_992_012
     assert list(np.frombuffer(data[:12], "<i4")) == [90, 90, 180]
     blocks = np.frombuffer(data[12:], "<f8").reshape(3, 90, 90, 180)
-    # entry (theta_h bin 40, theta_d bin 10, phi_d bin 30) = value at the bin position / scale
+    # entry (theta_h bin 40, theta_d bin 10, phi_d bin 30) = value at the bin position / scale,
+    # averaged with the reciprocal pair (wo, wi) (phi_d + pi)
     th = (40 / 90) ** 2 * np.pi / 2
     td, pd = 10 / 90 * np.pi / 2, 30 / 180 * np.pi
     wi, wo = angles_to_directions(np.array([th]), np.zeros(1), np.array([td]), np.array([pd]))
-    np.testing.assert_allclose(
-        blocks[:, 40, 10, 30] * merl.SCALE, blue_acrylic.fr(wi, wo)[0], rtol=1e-6
-    )
+    mean = 0.5 * (blue_acrylic.fr(wi, wo)[0] + blue_acrylic.fr(wo, wi)[0])
+    np.testing.assert_allclose(blocks[:, 40, 10, 30] * merl.SCALE, mean, rtol=1e-6)
     assert blocks[0, 89, 89, 0] == -1.0  # below the horizon: invalid
 
 
@@ -37,10 +37,11 @@ def test_interpolated_lookup_agrees_with_network_away_from_peak(table_file, blue
     n = 20000
     th = rng.uniform(0.25, 1.3, n)  # away from the specular peak (theta_h > 14 degrees)
     td = rng.uniform(0.0, 1.3, n)
-    pd = rng.uniform(0.05, np.pi - 0.05, n)  # the tabulated half; the net is not exactly reciprocal
+    pd = rng.uniform(0.0, 2 * np.pi, n)
     wi, wo = angles_to_directions(th, np.zeros(n), td, pd)
     keep = (wi[:, 2] > 0.1) & (wo[:, 2] > 0.1)
-    f_net = blue_acrylic.fr(wi[keep], wo[keep])
+    # the net is not exactly reciprocal; the table holds its reciprocal mean
+    f_net = 0.5 * (blue_acrylic.fr(wi[keep], wo[keep]) + blue_acrylic.fr(wo[keep], wi[keep]))
     f_tab = table.fr(wi[keep], wo[keep], interpolate=True)
     rel = (np.abs(f_tab - f_net) / np.maximum(f_net, 1e-4)).max(1)
     assert np.percentile(rel, 99) < 0.02, np.percentile(rel, [50, 99])
@@ -79,3 +80,33 @@ def test_read_rejects_malformed(tmp_path, table_file):
     neg.write_bytes(data[:12] + np.full(3 * merl.N, -1.0, "<f8").tobytes())
     with pytest.raises(FormatError, match="no valid"):
         merl.read(neg)
+
+
+def _not_reciprocal(wi: np.ndarray, wo: np.ndarray) -> np.ndarray:
+    """A BRDF that is not reciprocal: f(wi, wo) != f(wo, wi) wherever wi.x != wo.x."""
+    f = 0.2 + 0.1 * wi[:, :1] - 0.05 * wo[:, :1]
+    return np.repeat(f, 3, axis=1) * np.array([1.0, 0.5, 0.25])
+
+
+def test_tabulate_stores_the_reciprocal_mean():
+    sym = merl.MerlTable.tabulate(_not_reciprocal, "sym")
+    one = merl.MerlTable.tabulate(_not_reciprocal, "one", reciprocal=False)
+    th, td, pd = (30 / 90) ** 2 * np.pi / 2, 40 / 90 * np.pi / 2, 20 / 180 * np.pi
+    wi, wo = angles_to_directions(np.array([th]), np.zeros(1), np.array([td]), np.array([pd]))
+    f_io, f_oi = _not_reciprocal(wi, wo)[0], _not_reciprocal(wo, wi)[0]
+    assert np.abs(f_io - f_oi).max() > 0.01  # the test BRDF really is not reciprocal here
+    np.testing.assert_allclose(sym.rgb[30, 40, 20], 0.5 * (f_io + f_oi), rtol=1e-9)
+    np.testing.assert_allclose(one.rgb[30, 40, 20], f_io, rtol=1e-9)
+    # over both halves of phi_d, the mean is the nearer reciprocal table (least squares)
+    rng = np.random.default_rng(1)
+    n = 20000
+    wi, wo = angles_to_directions(
+        rng.uniform(0, 1.2, n), np.zeros(n), rng.uniform(0, 1.2, n), rng.uniform(0, 2 * np.pi, n)
+    )
+    keep = (wi[:, 2] > 0.05) & (wo[:, 2] > 0.05)
+    wi, wo = wi[keep], wo[keep]
+    truth = _not_reciprocal(wi, wo)
+    err_sym = np.mean((sym.fr(wi, wo) - truth) ** 2)
+    err_one = np.mean((one.fr(wi, wo) - truth) ** 2)
+    # per pair (a, b): the mean errs (a - b)^2 / 2 over both halves, one half alone (a - b)^2
+    assert 0.45 < err_sym / err_one < 0.55, (err_sym, err_one)

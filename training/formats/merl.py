@@ -8,7 +8,10 @@ invalid (unmeasured / below the horizon).
 
 Bins (radians): theta_h bin i sits at (i/90)^2 * pi/2 (square-root spacing, dense near the
 specular peak); theta_d bin j at j/90 * pi/2; phi_d bin k at k/180 * pi. phi_d is folded to
-[0, pi) by reciprocity (phi_d and phi_d + pi are the same entry). Nearest lookup takes the
+[0, pi) by reciprocity (phi_d and phi_d + pi are the same entry: swapping wi and wo adds pi
+to phi_d). Tabulating stores, at each bin position, the mean of f_r(wi, wo) and f_r(wo, wi):
+the reciprocal BRDF nearest (least squares) to a source that is not exactly reciprocal, such
+as a released NBRDF. Nearest lookup takes the
 floor index, as the original MERL code does; interpolated lookup is trilinear in the angles
 between bin positions, skipping invalid entries.
 """
@@ -109,8 +112,13 @@ class MerlTable:
         fr: Callable[[np.ndarray, np.ndarray], np.ndarray],
         name: str = "merl",
         chunk: int = 200_000,
+        reciprocal: bool = True,
     ) -> MerlTable:
-        """Evaluate ``fr(wi, wo)`` at every bin position; invalid (-) below the horizon."""
+        """Evaluate ``fr(wi, wo)`` ((N, 3) directions -> (N, 3) f_r) at every bin position;
+        invalid (-1) below the horizon. ``reciprocal``: store (fr(wi, wo) + fr(wo, wi)) / 2,
+        the one value the format keeps for phi_d and phi_d + pi; False stores fr(wi, wo) of
+        the phi_d in [0, pi) half alone (what this code wrote before; for the released MERL
+        NBRDFs it scores up to 0.002 SSIM lower against the network, docs/benchmarks.md)."""
         th, td, pd = np.meshgrid(theta_h_bins(), theta_d_bins(), phi_d_bins(), indexing="ij")
         th, td, pd = th.ravel(), td.ravel(), pd.ravel()
         wi, wo = angles_to_directions(th, np.zeros_like(th), td, pd)
@@ -119,7 +127,10 @@ class MerlTable:
         idx = np.nonzero(up)[0]
         for s in range(0, len(idx), chunk):
             sel = idx[s : s + chunk]
-            out[sel] = fr(wi[sel], wo[sel])
+            f = np.asarray(fr(wi[sel], wo[sel]), dtype=np.float64)
+            if reciprocal:
+                f = 0.5 * (f + np.asarray(fr(wo[sel], wi[sel]), dtype=np.float64))
+            out[sel] = f
         return cls(out.reshape(N_TH, N_TD, N_PD, 3), name)
 
     def to_bytes(self) -> bytes:

@@ -223,3 +223,44 @@ def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):
     rc = main(["fit-batch", "lambert", "missing.bsdf", "-o", str(out), *TINY])
     assert rc == 1 and not out.exists()
     assert "missing.bsdf" in capsys.readouterr().err
+
+
+def test_bench_merl_seeds_and_recipe_overrides(tmp_path, released_dir):
+    merl_dir = tmp_path / "data" / "nbrdf" / "merl"
+    merl_dir.mkdir(parents=True)
+    (merl_dir / "blue-acrylic.h5").symlink_to(released_dir / "blue-acrylic.h5")
+    out = tmp_path / "merl.json"
+    argv = ["bench-fit", "merl", "--materials", "blue-acrylic", "--size", "16"]
+    argv += ["--data-dir", str(tmp_path / "data"), "--out", str(out), "--seeds", "0", "3"]
+    for pair in ("samples=3000", "holdout=500", "max_epochs=2", "haze_eps=none", "lr=0.003"):
+        argv += ["--set", pair]
+    assert main(argv) == 0
+    doc = json.loads(out.read_text())
+    assert doc["seeds"] == [0, 3]
+    assert doc["recipe"]["samples"] == 3000 and doc["recipe"]["haze_eps"] is None
+    assert doc["recipe"]["lr"] == 0.003
+    row = doc["materials"]["blue-acrylic"]
+    assert set(row["ssim_by_seed"]) == {"0", "3"}
+    assert row["ssim"] == row["ssim_by_seed"]["0"]
+    assert row["ssim_min"] == min(row["ssim_by_seed"].values())
+    assert row["ssim_by_seed"]["0"] != row["ssim_by_seed"]["3"]  # two seeds, two fits
+    assert doc["summary"]["n"] == 1
+
+
+@pytest.mark.parametrize(
+    "pair, message",
+    [
+        ("lr", "want FIELD=VALUE"),
+        ("learning_rate=1", "want FIELD=VALUE"),
+        ("seed=3", "want FIELD=VALUE"),
+        ("lr=fast", "'fast' is not a valid lr"),
+        ("max_epochs=2.5", "'2.5' is not a valid max_epochs"),
+        ("lr=-1", "lr must be in"),
+    ],
+)
+def test_bench_merl_rejects_bad_overrides(tmp_path, capsys, pair, message):
+    out = tmp_path / "merl.json"
+    argv = ["bench-fit", "merl", "--materials", "blue-acrylic", "--out", str(out)]
+    assert main([*argv, "--set", pair]) != 0
+    assert message in capsys.readouterr().err
+    assert not out.exists()

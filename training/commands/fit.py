@@ -98,6 +98,48 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data-dir", type=Path, default=None, help="for library material names")
 
 
+_NOT_SETTABLE = ("extra", "progress", "seed")
+"""FitConfig fields --set refuses (the seed: use --seeds)"""
+
+
+def recipe_overrides(pairs: list[str]) -> dict:
+    """['lr=5e-3', 'haze_eps=none', ...] -> FitConfig field values; ValueError naming the bad
+    pair (unknown field, missing '=', or a value of the wrong type)."""
+    import dataclasses
+
+    from training.fit.config import FitConfig
+
+    fields = {f.name: f for f in dataclasses.fields(FitConfig)}
+    out: dict = {}
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        if not sep or name not in fields or name in _NOT_SETTABLE:
+            raise ValueError(
+                f"--set {pair!r}: want FIELD=VALUE with FIELD one of "
+                + ", ".join(n for n in fields if n not in _NOT_SETTABLE)
+            )
+        kind = str(fields[name].type)  # "int | None", "float", "bool", "tuple[int, ...]"
+        try:
+            if text.lower() == "none" and "None" in kind:
+                value = None
+            elif name == "hidden":
+                value = _hidden(text)
+            elif kind == "bool":
+                if text.lower() not in ("true", "false", "1", "0"):
+                    raise ValueError(text)
+                value = text.lower() in ("true", "1")
+            elif kind.startswith("int"):
+                value = int(text)
+            elif kind.startswith("float"):
+                value = float(text)
+            else:
+                value = text
+        except (ValueError, argparse.ArgumentTypeError):
+            raise ValueError(f"--set {pair!r}: {text!r} is not a valid {name}") from None
+        out[name] = value
+    return out
+
+
 def _haze(text: str) -> float | None:
     from training.fit.config import FitConfig
 
@@ -222,6 +264,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0,
         help="speed: seed of both recipes (pairs, held-out set, init, batch order)",
     )
+    bench.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=[0],
+        help="merl: refit each table once per seed (the JSON rows keep every seed's SSIM)",
+    )
+    bench.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="merl: change one field of the recommended recipe (training.fit.config.FitConfig), "
+        "e.g. --set lr=5e-3 --set haze_eps=1e-4; recorded in the JSON's recipe",
+    )
     bench.add_argument("--out", type=Path, default=None, help="JSON path (PNG beside it)")
     bench.add_argument(
         "--threads", type=_positive_int, default=2, help="torch threads (accuracy, merl, sizes)"
@@ -320,8 +377,9 @@ def cmd_bench(args) -> int:
 
         names = args.materials or list(bench_merl.DEFAULT_MERL)
         if args.which == "merl":
-            cfg = FitConfig(progress=False, threads=args.threads)
-            bench_merl.run_proxy(names, data_dir, out, proto, cfg)
+            overrides = recipe_overrides(args.set)
+            cfg = FitConfig(**{"progress": False, "threads": args.threads, **overrides}).validate()
+            bench_merl.run_proxy(names, data_dir, out, proto, cfg, args.seeds)
         else:
             bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))
     else:

@@ -6,8 +6,10 @@ with a fixed epoch count so both do the same work (materials per minute)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import tempfile
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -30,55 +32,79 @@ DEFAULT_MERL = (
 )
 
 
-def tabulate(names, data_dir: Path, folder: Path) -> list[Path]:
+def tabulate(names, data_dir: Path, folder: Path) -> Iterator[Path]:
+    """Write ``folder/NAME.binary`` from each released MERL NBRDF, one at a time (35 MB each)."""
     from training.formats import keras_h5, merl
 
-    paths = []
     for name in names:
         teacher = keras_h5.read(data_dir / "nbrdf" / "merl" / f"{name}.h5")
         path = folder / f"{name}.binary"
         merl.MerlTable.tabulate(teacher.fr, name=name).write(path)
-        paths.append(path)
-    return paths
+        yield path
 
 
-def run_proxy(names, data_dir: Path, out: Path, proto, cfg: FitConfig) -> dict:
+def run_proxy(
+    names, data_dir: Path, out: Path, proto, cfg: FitConfig, seeds: Sequence[int] = (0,)
+) -> dict:
+    """Tabulate, refit (once per seed in ``seeds``) and score each material; rows carry the
+    first seed's scores plus ``ssim_by_seed`` (the refit is not equally stable everywhere)."""
     import torch
 
-    from training.evaluate import evaluate
+    from training.evaluate import evaluate, render_views
     from training.fit import fit_to_file
     from training.formats import keras_h5, load_weights
 
     torch.set_num_threads(cfg.threads)
+    seeds = list(seeds) or [cfg.seed]
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, path in zip(names, tabulate(names, data_dir, Path(tmp))):
-            rep = fit_to_file(str(path), Path(tmp) / f"{name}.nbrdf.json", cfg)
-            fit = load_weights(Path(tmp) / f"{name}.nbrdf.json")
             teacher = keras_h5.read(data_dir / "nbrdf" / "merl" / f"{name}.h5")
-            s = evaluate(fit, teacher, proto)["summary"]
+            ref_views = render_views(teacher, proto)
+            by_seed = {}
+            for seed in seeds:
+                run_cfg = dataclasses.replace(cfg, seed=seed)
+                model_path = Path(tmp) / f"{name}.{seed}.nbrdf.json"
+                rep = fit_to_file(str(path), model_path, run_cfg)
+                s = evaluate(load_weights(model_path), teacher, proto, ref_views)["summary"]
+                by_seed[seed] = {
+                    "ssim": s["ssim"],
+                    "ssim_directional": s["ssim_directional"],
+                    "ssim_env": s["ssim_env"],
+                    "mae": s["mae"],
+                    "log_l1": s["log_l1"],
+                    "fit_seconds": rep["seconds"],
+                    "epochs": rep["epochs"],
+                    "heldout_loss": rep["heldout_loss"],
+                }
+                print(
+                    f"{name:24s} seed {seed} SSIM {s['ssim']:.4f} MAE {s['mae']:.5f} "
+                    f"fit {rep['seconds']:.1f}s",
+                    flush=True,
+                )
+            path.unlink()
+            ssims = [r["ssim"] for r in by_seed.values()]
             rows[name] = {
-                "ssim": s["ssim"],
-                "ssim_directional": s["ssim_directional"],
-                "ssim_env": s["ssim_env"],
-                "mae": s["mae"],
-                "log_l1": s["log_l1"],
-                "fit_seconds": rep["seconds"],
-                "epochs": rep["epochs"],
-                "heldout_loss": rep["heldout_loss"],
+                **by_seed[seeds[0]],
+                "ssim_by_seed": {str(k): v["ssim"] for k, v in by_seed.items()},
+                "ssim_min": float(min(ssims)),
+                "ssim_median": float(np.median(ssims)),
             }
-            print(
-                f"{name:24s} SSIM {s['ssim']:.4f} MAE {s['mae']:.5f} fit {rep['seconds']:.1f}s",
-                flush=True,
-            )
             doc = {
+                "command": "nbrdf bench-fit merl",
                 "materials": rows,
                 "recipe": cfg.to_dict(),
+                "seeds": seeds,
                 "protocol": proto.__dict__,
+                "tabulation": "reciprocal mean (f(wi, wo) + f(wo, wi)) / 2 at each bin",
                 "summary": {
                     "mean_ssim": float(np.mean([r["ssim"] for r in rows.values()])),
                     "min_ssim": float(min(r["ssim"] for r in rows.values())),
                     "all_at_least_0.995": all(r["ssim"] >= 0.995 for r in rows.values()),
+                    "n_at_least_0.995": sum(r["ssim"] >= 0.995 for r in rows.values()),
+                    "n_at_least_0.995_every_seed": sum(
+                        r["ssim_min"] >= 0.995 for r in rows.values()
+                    ),
                     "n": len(rows),
                 },
             }

@@ -135,5 +135,10 @@ def test_bench_rejects_unknown_methods(tmp_path):
 
     with pytest.raises(ValueError, match="unknown method"):
         bench_accuracy.run(
-            [], tmp_path, tmp_path / "x.json", ["dupuy", "npf"], FitConfig(), ProtocolConfig()
+            [],
+            tmp_path,
+            tmp_path / "x.json",
+            ["dupuy", "no-such-model"],
+            FitConfig(),
+            ProtocolConfig(),
         )

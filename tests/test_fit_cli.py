@@ -225,7 +225,7 @@ def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):
     assert "missing.bsdf" in capsys.readouterr().err
 
 
-def test_bench_merl_seeds_and_recipe_overrides(tmp_path, released_dir):
+def test_bench_merl_seeds_and_recipe_overrides(tmp_path, capsys, released_dir):
     merl_dir = tmp_path / "data" / "nbrdf" / "merl"
     merl_dir.mkdir(parents=True)
     (merl_dir / "blue-acrylic.h5").symlink_to(released_dir / "blue-acrylic.h5")
@@ -245,6 +245,14 @@ def test_bench_merl_seeds_and_recipe_overrides(tmp_path, released_dir):
     assert row["ssim_min"] == min(row["ssim_by_seed"].values())
     assert row["ssim_by_seed"]["0"] != row["ssim_by_seed"]["3"]  # two seeds, two fits
     assert doc["summary"]["n"] == 1
+    assert out.with_suffix(".png").stat().st_size > 1000
+    # --resume keeps the finished row (no refit: same numbers) and refuses other settings
+    assert main([*argv, "--resume"]) == 0
+    assert json.loads(out.read_text())["materials"] == doc["materials"]
+    assert "1 done, 0 to go" in capsys.readouterr().out
+    assert main([*argv, "--resume", "--set", "lr=0.004"]) != 0
+    assert "different recipe" in capsys.readouterr().err
+    assert json.loads(out.read_text())["materials"] == doc["materials"]
 
 
 @pytest.mark.parametrize(

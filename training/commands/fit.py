@@ -248,7 +248,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--methods",
         default=None,
         help="accuracy: comma-separated methods (ours, ours-rusinkiewicz, released, ggx, "
-        "blinn-phong, cook-torrance, abc, sgd, dupuy; default all)",
+        "blinn-phong, cook-torrance, abc, sgd, dupuy, npf; default all)",
     )
     bench.add_argument(
         "--paper-epochs",
@@ -278,6 +278,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="FIELD=VALUE",
         help="merl: change one field of the recommended recipe (training.fit.config.FitConfig), "
         "e.g. --set lr=5e-3 --set haze_eps=1e-4; recorded in the JSON's recipe",
+    )
+    bench.add_argument(
+        "--resume",
+        action="store_true",
+        help="merl: keep the materials already in --out (same recipe, seeds and protocol) "
+        "and fit the rest",
     )
     bench.add_argument("--out", type=Path, default=None, help="JSON path (PNG beside it)")
     bench.add_argument(
@@ -379,7 +385,7 @@ def cmd_bench(args) -> int:
         if args.which == "merl":
             overrides = recipe_overrides(args.set)
             cfg = FitConfig(**{"progress": False, "threads": args.threads, **overrides}).validate()
-            bench_merl.run_proxy(names, data_dir, out, proto, cfg, args.seeds)
+            bench_merl.run_proxy(names, data_dir, out, proto, cfg, args.seeds, args.resume)
         else:
             bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))
     else:

@@ -5,7 +5,8 @@ Per material: reference = the RGL ``.bsdf`` (Mitsuba 3); methods = ``ours`` (the
 recipe: Rusinkiewicz sampling), ``ours-hemisphere`` (same recipe, hemisphere sampling),
 ``released``
 (data/nbrdf/rgl/<name>.h5), each baseline of ``training.baselines`` and ``dupuy`` (the
-data-driven microfacet fit of Dupuy et al. 2015, ``training.baselines.dupuy``). Results merge into
+data-driven microfacet fit of Dupuy et al. 2015, ``training.baselines.dupuy``) and ``npf`` (the
+non-parametric factor model of Bagher et al. 2016, ``training.baselines.npf``). Results merge into
 the JSON (so materials can be run in separate jobs) and a PNG chart is redrawn from it.
 """
 
@@ -29,6 +30,7 @@ METHODS_DEFAULT = (
     "abc",
     "sgd",
     "dupuy",
+    "npf",
 )
 
 
@@ -98,6 +100,14 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
             }
             info["fit"]["train_sampling"] = cfg.sampling
             info["params"] = rep["params"]
+        elif method == "npf":
+            from training.baselines.npf import fit_npf
+
+            if train is None:
+                train, held = sets_for(ref.brdf, cfg, ref.spec)
+            model, rep = fit_npf(train)
+            keep = ("loss", "loss_by_iteration", "start_losses", "start_spread", "failed_starts")
+            info = {k: rep[k] for k in (*keep, "memory_bytes", "params")}
         else:
             raise ValueError(f"unknown method {method!r}")
         scores = evaluate(model, ref.brdf, proto, ref_views)
@@ -204,7 +214,8 @@ def run(bsdfs: list[Path], data_dir: Path, out: Path, methods, cfg: FitConfig, p
         if name in doc["materials"]:  # keep methods measured by earlier runs
             fresh["methods"] = {**doc["materials"][name]["methods"], **fresh["methods"]}
         doc["materials"][name] = fresh
-        doc["recipe"] = cfg.to_dict()
+        if "recipe" not in doc or {"ours", "ours-hemisphere"} & set(methods):
+            doc["recipe"] = cfg.to_dict()  # the recipe of the network rows, not of baselines
         doc["protocol"] = proto.__dict__
         doc.update(summarize(doc["materials"]))
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -43,11 +43,98 @@ def tabulate(names, data_dir: Path, folder: Path) -> Iterator[Path]:
         yield path
 
 
+def _proxy_doc(rows: dict, cfg: FitConfig, seeds: list[int], proto) -> dict:
+    return {
+        "command": "nbrdf bench-fit merl",
+        "materials": rows,
+        "recipe": cfg.to_dict(),
+        "seeds": seeds,
+        "protocol": proto.__dict__,
+        "tabulation": "reciprocal mean (f(wi, wo) + f(wo, wi)) / 2 at each bin",
+        "summary": {
+            "mean_ssim": float(np.mean([r["ssim"] for r in rows.values()])),
+            "min_ssim": float(min(r["ssim"] for r in rows.values())),
+            "all_at_least_0.995": all(r["ssim"] >= 0.995 for r in rows.values()),
+            "n_at_least_0.995": sum(r["ssim"] >= 0.995 for r in rows.values()),
+            "n_at_least_0.995_every_seed": sum(r["ssim_min"] >= 0.995 for r in rows.values()),
+            "n": len(rows),
+        },
+    }
+
+
+def resumed_rows(out: Path, cfg: FitConfig, seeds: list[int], proto) -> dict:
+    """The rows already in ``out`` when it was written with the same recipe, seeds and protocol
+    (``--resume``); an empty dict when ``out`` does not exist. A file made with other settings
+    is refused rather than mixed in."""
+    if not out.exists():
+        return {}
+    try:
+        old = json.loads(out.read_text())
+        rows = old["materials"]
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise ValueError(f"--resume: {out} is not a bench-fit merl result ({exc})") from None
+    probe = {"x": {"ssim": 1.0, "ssim_min": 1.0}}
+    fresh = json.loads(json.dumps(_proxy_doc(probe, cfg, seeds, proto)))
+    for key in ("recipe", "seeds", "protocol", "tabulation"):
+        if old.get(key) != fresh[key]:
+            raise ValueError(
+                f"--resume: {out} was made with a different {key}; "
+                "give another --out or drop --resume to start over"
+            )
+    return rows
+
+
+def chart(doc: dict, path: Path) -> None:
+    """PNG of a proxy result: 1 - SSIM per material (log scale, sorted), the first seed as a dot
+    and the spread over seeds as a bar, with the goal (SSIM 0.995) as a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = sorted(doc["materials"].items(), key=lambda kv: kv[1]["ssim_min"])
+    x = np.arange(len(rows))
+    lo = np.array([1 - max(r["ssim_by_seed"].values()) for _, r in rows])
+    hi = np.array([1 - r["ssim_min"] for _, r in rows])
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.12 * len(rows) + 3), 4.2))
+    ax.vlines(x, np.maximum(lo, 1e-6), np.maximum(hi, 1e-6), color="0.6", lw=3)
+    ax.plot(
+        x,
+        [max(1 - r["ssim"], 1e-6) for _, r in rows],
+        "o",
+        ms=3,
+        label="seed " + str(doc["seeds"][0]),
+    )
+    ax.axhline(0.005, color="C3", ls="--", lw=1, label="goal: SSIM 0.995")
+    ax.set_yscale("log")
+    ax.set_ylabel("1 - SSIM vs teacher (log)")
+    ax.set_xticks(x)
+    ax.set_xticklabels([n for n, _ in rows], rotation=90, fontsize=6 if len(rows) > 20 else 8)
+    s = doc["summary"]
+    ax.set_title(
+        f"MERL proxy (refit from the tabulated teacher): {s['n_at_least_0.995_every_seed']} of "
+        f"{s['n']}\nat SSIM >= 0.995 on every one of {len(doc['seeds'])} seed(s); bar: spread",
+        fontsize=9,
+    )
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def run_proxy(
-    names, data_dir: Path, out: Path, proto, cfg: FitConfig, seeds: Sequence[int] = (0,)
+    names,
+    data_dir: Path,
+    out: Path,
+    proto,
+    cfg: FitConfig,
+    seeds: Sequence[int] = (0,),
+    resume: bool = False,
 ) -> dict:
     """Tabulate, refit (once per seed in ``seeds``) and score each material; rows carry the
-    first seed's scores plus ``ssim_by_seed`` (the refit is not equally stable everywhere)."""
+    first seed's scores plus ``ssim_by_seed`` (the refit is not equally stable everywhere).
+    ``out`` is rewritten after every material; with ``resume`` the materials already in it
+    (same recipe, seeds and protocol) are kept and skipped."""
     import torch
 
     from training.evaluate import evaluate, render_views
@@ -56,9 +143,12 @@ def run_proxy(
 
     torch.set_num_threads(cfg.threads)
     seeds = list(seeds) or [cfg.seed]
-    rows = {}
+    rows = resumed_rows(out, cfg, seeds, proto) if resume else {}
+    todo = [n for n in names if n not in rows]
+    if rows:
+        print(f"resuming {out}: {len(rows)} done, {len(todo)} to go", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        for name, path in zip(names, tabulate(names, data_dir, Path(tmp))):
+        for name, path in zip(todo, tabulate(todo, data_dir, Path(tmp))):
             teacher = keras_h5.read(data_dir / "nbrdf" / "merl" / f"{name}.h5")
             ref_views = render_views(teacher, proto)
             by_seed = {}
@@ -90,27 +180,11 @@ def run_proxy(
                 "ssim_min": float(min(ssims)),
                 "ssim_median": float(np.median(ssims)),
             }
-            doc = {
-                "command": "nbrdf bench-fit merl",
-                "materials": rows,
-                "recipe": cfg.to_dict(),
-                "seeds": seeds,
-                "protocol": proto.__dict__,
-                "tabulation": "reciprocal mean (f(wi, wo) + f(wo, wi)) / 2 at each bin",
-                "summary": {
-                    "mean_ssim": float(np.mean([r["ssim"] for r in rows.values()])),
-                    "min_ssim": float(min(r["ssim"] for r in rows.values())),
-                    "all_at_least_0.995": all(r["ssim"] >= 0.995 for r in rows.values()),
-                    "n_at_least_0.995": sum(r["ssim"] >= 0.995 for r in rows.values()),
-                    "n_at_least_0.995_every_seed": sum(
-                        r["ssim_min"] >= 0.995 for r in rows.values()
-                    ),
-                    "n": len(rows),
-                },
-            }
+            doc = _proxy_doc(rows, cfg, seeds, proto)
             out.parent.mkdir(parents=True, exist_ok=True)
             out.write_text(json.dumps(doc, indent=1))
-    return doc
+            chart(doc, out.with_suffix(".png"))
+    return _proxy_doc(rows, cfg, seeds, proto)
 
 
 def run_batch(names, data_dir: Path, out: Path, epochs: int, cfg: FitConfig) -> dict:

@@ -1,10 +1,11 @@
-"""NPF baseline (Bagher et al. 2016 factors): the alternating fit recovers GGX + Lambert and a
-pure Lambert, its loss falls over the sweeps, the model stays finite at grazing angles and is
+"""NPF baseline (Bagher et al. 2016 factors): the Gauss-Newton fit recovers GGX + Lambert and a
+pure Lambert, its loss falls over the iterations, the model stays finite at grazing angles and is
 zero below the horizon, and bad input raises a clear ValueError."""
 
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -87,3 +88,21 @@ def test_bad_input_raises_value_error():
     bad.target[5, 1] = float("nan")
     with pytest.raises(ValueError, match="NaN"):
         fit_npf(bad)
+
+
+def test_size_sweep_chart_places_the_tabulated_baselines(tmp_path):
+    """bench-fit sizes puts Dupuy and NPF on its memory and cost axes from fit_accuracy.json."""
+    from training.fit.bench_sizes import _analytic_points, chart
+
+    npf = NPFBRDF(d=np.ones((90, 3)), f=np.full((90, 3), 0.1), g=np.ones((90, 3)), kd=[0.2] * 3)
+    acc = {
+        "materials": {"m": {"methods": {"npf": {"params": npf.params(), "summary": {"ssim": 0.9}}}}}
+    }
+    (tmp_path / "fit_accuracy.json").write_text(json.dumps(acc))
+    doc = {"sizes": {}, "materials": ["m"]}
+    _analytic_points(doc, tmp_path / "fit_accuracy.json", ["m"])
+    row = doc["analytic"]["npf"]
+    assert row["memory_bytes"] == 3252 and row["ssim"] == 0.9 and row["seconds_per_million"] > 0
+    assert "dupuy" not in doc["analytic"]  # not in the file: no point
+    chart(doc, tmp_path / "sizes.png")
+    assert (tmp_path / "sizes.png").stat().st_size > 1000

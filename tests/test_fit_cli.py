@@ -218,6 +218,44 @@ def test_fit_batch_writes_each_material(tmp_path):
     assert all(r["batch_size_k"] == 3 for r in reps)
 
 
+def test_dim_material_rule(tmp_path):
+    """A material whose median f cos theta_i is below --dim-threshold trains at --dim-lr; an
+    explicit --lr, --dim-threshold none and --recipe paper turn the rule off."""
+    dark, bright = "lambert:albedo=0.002", "lambert:albedo=0.5"  # medians 4e-4 and 0.1
+
+    def report(source, *extra):
+        rc, _ = _fit(tmp_path, source, *extra, name="r.nbrdf.json")
+        assert rc == 0
+        return json.loads((tmp_path / "r.fit.json").read_text())
+
+    rep = report(dark)
+    assert rep["dim_rule"]["dim"] and 3e-4 < rep["dim_rule"]["median_f_cos"] < 5e-4
+    assert rep["options"]["lr"] == rep["dim_rule"]["lr"] == 5e-3
+    rep = report(bright)
+    assert not rep["dim_rule"]["dim"] and rep["options"]["lr"] == 2e-2
+    assert report(dark, "--dim-lr", "1e-3")["options"]["lr"] == 1e-3
+    assert report(bright, "--dim-threshold", "0.5")["options"]["lr"] == 5e-3
+    for extra in (("--lr", "0.01"), ("--dim-threshold", "none")):
+        rep = report(dark, *extra)
+        assert not rep["dim_rule"]["dim"] and rep["dim_rule"]["threshold"] is None
+        assert rep["options"]["lr"] == (0.01 if "--lr" in extra else 2e-2)
+    assert report(dark, "--recipe", "paper")["options"]["lr"] == 5e-4
+    # fit-batch: the dim material forms its own stacked fit at its own rate
+    out = tmp_path / "batch"
+    assert main(["fit-batch", dark, bright, "lambert:albedo=0.3", "-o", str(out), *TINY]) == 0
+    reps = {p.name: json.loads(p.read_text()) for p in out.glob("*.fit.json")}
+    lrs = sorted((r["options"]["lr"], r["batch_size_k"]) for r in reps.values())
+    assert lrs == [(5e-3, 1), (2e-2, 2), (2e-2, 2)]
+
+
+def test_bad_dim_threshold(tmp_path, capsys):
+    rc, out = _fit(tmp_path, "lambert", "--dim-threshold", "dark")
+    assert rc != 0 and not out.exists()
+    assert "--dim-threshold wants a number or 'none'" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--dim-threshold", "-1")
+    assert rc != 0 and "dim_threshold must be in" in capsys.readouterr().err
+
+
 def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):
     out = tmp_path / "batch"
     rc = main(["fit-batch", "lambert", "missing.bsdf", "-o", str(out), *TINY])

@@ -61,6 +61,16 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--haze-weight", type=float, default=d.haze_weight)
     p.add_argument(
+        "--dim-threshold",
+        default=None,
+        help=f"dim-material rule: a material whose median f_true cos theta_i is below this "
+        f"trains at --dim-lr (default {d.dim_threshold}; 'none': off, as with --recipe paper "
+        "or an explicit --lr)",
+    )
+    p.add_argument(
+        "--dim-lr", type=float, default=d.dim_lr, help=f"peak lr of dim materials ({d.dim_lr})"
+    )
+    p.add_argument(
         "--samples",
         type=_positive_int,
         default=None,
@@ -140,17 +150,18 @@ def recipe_overrides(pairs: list[str]) -> dict:
     return out
 
 
-def _haze(text: str) -> float | None:
+def _haze(text: str, option: str = "--haze-eps") -> float | None:
+    """A number or 'none' (``option`` names the flag in the error); 'default': the haze eps."""
     from training.fit.config import FitConfig
 
-    if text == "default":
+    if text == "default" and option == "--haze-eps":
         return FitConfig().haze_eps
     if text.lower() == "none":
         return None
     try:
         return float(text)
     except ValueError:
-        raise ValueError(f"--haze-eps wants a number or 'none', got {text!r}") from None
+        raise ValueError(f"{option} wants a number or 'none', got {text!r}") from None
 
 
 def config_from_args(args):
@@ -172,6 +183,11 @@ def config_from_args(args):
     )
     if args.recipe == "paper":
         kw.update(PAPER_RECIPE)
+    if args.lr is not None:  # an explicit learning rate holds for every material
+        kw["dim_threshold"] = None
+    if args.dim_threshold is not None:
+        kw["dim_threshold"] = _haze(args.dim_threshold, "--dim-threshold")
+    kw["dim_lr"] = args.dim_lr
     if args.straight_through is not None:
         kw["straight_through"] = args.straight_through
     for key in RECIPE_OPTIONS:

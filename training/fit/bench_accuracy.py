@@ -37,7 +37,7 @@ METHODS_DEFAULT = (
 def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> dict:
     from training.baselines import BASELINES, fit_baseline
     from training.evaluate import evaluate, render_views
-    from training.fit.run import sets_for
+    from training.fit.run import dim_rule, sets_for
     from training.fit.sources import open_source
     from training.fit.train import fit_sets
 
@@ -53,6 +53,7 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
             if method != "ours":  # "ours" is the default recipe as it is
                 c.sampling = method.removeprefix("ours-")
             tr, he = sets_for(ref.brdf, c, ref.spec)
+            c, rule = dim_rule(c, tr)
             res = fit_sets([tr], [he], c, desc=f"{ref.name} {method}")
             model = res.model().to_weights()
             info = {
@@ -60,6 +61,7 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
                 "fit_seconds": round(res.seconds, 2),
                 "heldout_loss": res.heldout_loss[0],
                 "memory_bytes": 4 * model.n_weights,
+                "dim_rule": rule,
             }
         elif method == "released":
             from training.formats import load_weights

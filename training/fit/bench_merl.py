@@ -166,6 +166,8 @@ def run_proxy(
                     "fit_seconds": rep["seconds"],
                     "epochs": rep["epochs"],
                     "heldout_loss": rep["heldout_loss"],
+                    "median_f_cos": rep["dim_rule"]["median_f_cos"],
+                    "lr": rep["dim_rule"]["lr"],
                 }
                 print(
                     f"{name:24s} seed {seed} SSIM {s['ssim']:.4f} MAE {s['mae']:.5f} "

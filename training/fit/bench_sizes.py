@@ -7,6 +7,7 @@ plus ``straight_through`` (without it most small networks start with a dead outp
 
 from __future__ import annotations
 
+import importlib
 import json
 import time
 from pathlib import Path
@@ -97,7 +98,9 @@ def run(
 
 
 def _analytic_points(doc: dict, acc_path: Path, names: list[str]) -> None:
-    """Baselines' mean SSIM on the same materials (from fit_accuracy.json) and their cost."""
+    """Baselines' mean SSIM on the same materials (from fit_accuracy.json) and their cost: the
+    parametric ones (black triangles) and the tabulated Dupuy and NPF (green diamonds, timed in
+    numpy with the first material's fitted tables)."""
 
     from training.baselines import BASELINES
 
@@ -120,6 +123,23 @@ def _analytic_points(doc: dict, acc_path: Path, names: list[str]) -> None:
             "memory_bytes": 4 * model.n_params,
             "seconds_per_million": cost,
             "n_materials": len(vals),
+        }
+    tabulated = {
+        "dupuy": ("training.baselines.dupuy", "DupuyBRDF"),
+        "npf": ("training.baselines.npf", "NPFBRDF"),
+    }
+    for m, (module, cls) in tabulated.items():
+        rows = [acc[n]["methods"][m] for n in names if n in acc and m in acc[n]["methods"]]
+        if not rows:
+            continue
+        model = getattr(importlib.import_module(module), cls)(**rows[0]["params"])
+        cost = eval_cost(lambda a, b, model=model: model.fr(a.numpy(), b.numpy()))
+        doc["analytic"][m] = {
+            "ssim": float(np.mean([r["summary"]["ssim"] for r in rows])),
+            "memory_bytes": 4 * model.n_floats,
+            "seconds_per_million": cost,
+            "n_materials": len(rows),
+            "evaluated_in": "numpy (float64; the others in torch)",
         }
     for m in ("released",):
         vals = [
@@ -159,7 +179,7 @@ def chart(doc: dict, path: Path) -> None:
             ax.plot(full[xkey], loss, "r*", label="released 21x21 fit")
             ax.annotate("released", (full[xkey], loss), fontsize=7)
         for m, r in doc.get("analytic", {}).items():
-            ax.plot(r[xkey], 1 - r["ssim"], "k^")
+            ax.plot(r[xkey], 1 - r["ssim"], "gD" if "evaluated_in" in r else "k^")
             ax.annotate(m, (r[xkey], 1 - r["ssim"]), fontsize=7)
         ax.set_xscale("log")
         ax.set_yscale("log")

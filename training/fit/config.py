@@ -42,6 +42,14 @@ class FitConfig:
     docs/benchmarks.md, Fitting speed)"""
     lr: float = 2e-2
     """Adam learning rate (the peak rate for 'onecycle')"""
+    dim_threshold: float | None = 1e-3
+    """the dim-material rule of ``nbrdf fit`` / ``fit-batch``: when the median over the training
+    pairs of f_true cos theta_i (mean of RGB) is below this, the fit uses ``dim_lr`` instead of
+    ``lr``. Dark materials (MERL's near-mirrors and dark metallic paints: medians 3e-5 to 7e-4;
+    RGL's measurements 2.8e-3 and up) lost their dim diffuse haze at the high peak rate
+    (docs/benchmarks.md, MERL proxy). None: off (the paper recipe)"""
+    dim_lr: float = 5e-3
+    """the peak learning rate of dim materials (see ``dim_threshold``)"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
     large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
@@ -95,6 +103,11 @@ class FitConfig:
         need(1 <= self.max_epochs <= 10_000, "max_epochs must be in [1, 10000]")
         need(1 <= self.batch_size <= 10_000_000, "batch_size must be in [1, 1e7]")
         need(0 < self.lr < 10, "lr must be in (0, 10)")
+        need(0 < self.dim_lr < 10, "dim_lr must be in (0, 10)")
+        need(
+            self.dim_threshold is None or 0 < self.dim_threshold <= 1,
+            "dim_threshold must be in (0, 1] or None",
+        )
         need(0 < self.adam_beta2 < 1, "adam_beta2 must be in (0, 1)")
         need(self.haze_eps is None or 1e-8 <= self.haze_eps <= 1.0, "haze_eps: [1e-8, 1]")
         need(0 <= self.haze_weight <= 100, "haze_weight must be in [0, 100]")
@@ -119,6 +132,7 @@ PAPER_RECIPE = dict(
     patience=None,
     init="glorot",
     straight_through=False,
+    dim_threshold=None,
 )
 """Sztrajman et al. 2021: Rusinkiewicz sampling, Eq. 1, Adam, lr 5e-4, batch 512, 100 epochs,
 Keras init, no early stop."""

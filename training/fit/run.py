@@ -39,14 +39,36 @@ def sets_for(brdf: Any, cfg: FitConfig, what: str = "source"):
     return train, held
 
 
+def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
+    """The recipe for one material's training set: ``cfg``, or with ``lr = cfg.dim_lr`` when
+    the median of f_true cos theta_i (mean of RGB, from the stored log(1 + f cos)) is below
+    ``cfg.dim_threshold``; plus the facts for the report."""
+    import dataclasses
+
+    import torch
+
+    median = float(torch.expm1(train.target.double()).mean(1).median())
+    dim = cfg.dim_threshold is not None and median < cfg.dim_threshold
+    used = dataclasses.replace(cfg, lr=cfg.dim_lr) if dim else cfg
+    info = {
+        "median_f_cos": median,
+        "threshold": cfg.dim_threshold,
+        "dim": dim,
+        "lr": used.lr,
+    }
+    return used, info
+
+
 def fit_brdf(brdf: Any, cfg: FitConfig | None = None, desc: str = "fit") -> FitResult:
-    """Fit one NBRDF to ``brdf`` (anything with ``fr(wi, wo) -> (N, 3)``)."""
+    """Fit one NBRDF to ``brdf`` (anything with ``fr(wi, wo) -> (N, 3)``), with the
+    dim-material rule (``dim_rule``)."""
     cfg = (cfg or FitConfig()).validate()
     if getattr(brdf, "anisotropic", False) and not cfg.anisotropic:
         import warnings
 
         warnings.warn("anisotropic source fitted with an isotropic network", stacklevel=2)
     train, held = sets_for(brdf, cfg, getattr(brdf, "name", "source"))
+    cfg, _ = dim_rule(cfg, train)
     return fit_sets([train], [held], cfg, desc=desc)
 
 
@@ -124,5 +146,6 @@ def fit_to_file(
     source = open_source(source_spec, data_dir)
     train, held = sets_for(source.brdf, cfg, source.spec)
     t_data = time.perf_counter() - t0
-    result = fit_sets([train], [held], cfg, desc=source.name)
-    return save_fit(result, cfg, source, out, data_seconds=round(t_data, 3))
+    used, rule = dim_rule(cfg, train)
+    result = fit_sets([train], [held], used, desc=source.name)
+    return save_fit(result, used, source, out, data_seconds=round(t_data, 3), dim_rule=rule)

@@ -231,11 +231,6 @@ def test_dim_material_rule(tmp_path):
     rep = report(dark)
     assert rep["dim_rule"]["dim"] and 3e-4 < rep["dim_rule"]["median_f_cos"] < 5e-4
     assert rep["options"]["lr"] == rep["dim_rule"]["lr"] == 5e-3
-    held = rep["dim_rule"]["starts_heldout"]  # two starts, the lower held-out objective kept
-    assert len(held) == 2 and held[0] != held[1]
-    assert rep["heldout_loss"] == min(held) == held[rep["dim_rule"]["kept_start"]]
-    one = report(dark, "--dim-starts", "1")
-    assert "starts_heldout" not in one["dim_rule"] and one["heldout_loss"] == held[0]
     rep = report(bright)
     assert not rep["dim_rule"]["dim"] and rep["options"]["lr"] == 2e-2
     assert report(dark, "--dim-lr", "1e-3")["options"]["lr"] == 1e-3

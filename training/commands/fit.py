@@ -71,13 +71,6 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         "--dim-lr", type=float, default=d.dim_lr, help=f"peak lr of dim materials ({d.dim_lr})"
     )
     p.add_argument(
-        "--dim-starts",
-        type=_positive_int,
-        default=d.dim_starts,
-        help=f"fits of a dim material from different seeds, the lowest held-out objective kept "
-        f"({d.dim_starts})",
-    )
-    p.add_argument(
         "--samples",
         type=_positive_int,
         default=None,
@@ -195,7 +188,6 @@ def config_from_args(args):
     if args.dim_threshold is not None:
         kw["dim_threshold"] = _haze(args.dim_threshold, "--dim-threshold")
     kw["dim_lr"] = args.dim_lr
-    kw["dim_starts"] = args.dim_starts
     if args.straight_through is not None:
         kw["straight_through"] = args.straight_through
     for key in RECIPE_OPTIONS:

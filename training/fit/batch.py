@@ -3,8 +3,8 @@ layout, (K, P) weights), for throughput. Every material gets its own training an
 sets (same seeds, so the same directions) and its own early-stopping state; the loop stops
 when all have stopped. Results equal K separate fits up to float rounding, except that all
 materials see the same batch order and run until the last one stops (keeping each one's best).
-Dim materials (``training.fit.run.fit_with_rule``) train at their own learning rate and from
-several starts, so they form their own stacked fits.
+Dim materials (``training.fit.run.dim_rule``) train at their own learning rate, so they form a
+second stacked fit.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ import time
 from pathlib import Path
 
 from training.fit.config import FitConfig
-from training.fit.run import check_output, fit_with_rule, save_fit, sets_for
+from training.fit.run import check_output, dim_rule, save_fit, sets_for
+from training.fit.train import fit_sets
 
 
 def output_names(names: list[str], fmt: str) -> list[str]:
@@ -48,22 +49,33 @@ def fit_batch_to_dir(
     opened = [open_source(s, data_dir) for s in sources]
     sets = [sets_for(o.brdf, cfg, o.spec) for o in opened]
     t_data = time.perf_counter() - t0
-    fits = fit_with_rule([t for t, _ in sets], [h for _, h in sets], cfg, desc="fit-batch")
+    rules = [dim_rule(cfg, train) for train, _ in sets]
+    # one stacked fit per learning rate: dim materials (``dim_rule``) train at ``dim_lr``
+    groups: dict[float, list[int]] = {}
+    for j, (used, _) in enumerate(rules):
+        groups.setdefault(used.lr, []).append(j)
     out_dir = Path(out_dir)
-    reports = []
-    for (result, index, used, rule), src, name in zip(
-        fits, opened, output_names([o.name for o in opened], fmt)
-    ):
-        rep = save_fit(
-            result,
+    names = output_names([o.name for o in opened], fmt)
+    reports: list[dict | None] = [None] * len(sets)
+    for members in groups.values():
+        used = rules[members[0]][0]
+        result = fit_sets(
+            [sets[j][0] for j in members],
+            [sets[j][1] for j in members],
             used,
-            src,
-            out_dir / name,
-            index,
-            batch_size_k=result.flat.shape[0],
-            data_seconds=round(t_data, 3),
-            dim_rule=rule,
+            desc=f"{len(members)} fits, lr {used.lr:g}",
         )
-        rep["output"] = str(out_dir / name)
-        reports.append(rep)
+        for index, j in enumerate(members):
+            rep = save_fit(
+                result,
+                used,
+                opened[j],
+                out_dir / names[j],
+                index,
+                batch_size_k=len(members),
+                data_seconds=round(t_data, 3),
+                dim_rule=rules[j][1],
+            )
+            rep["output"] = str(out_dir / names[j])
+            reports[j] = rep
     return reports

@@ -37,8 +37,9 @@ METHODS_DEFAULT = (
 def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> dict:
     from training.baselines import BASELINES, fit_baseline
     from training.evaluate import evaluate, render_views
-    from training.fit.run import fit_with_rule, sets_for
+    from training.fit.run import dim_rule, sets_for
     from training.fit.sources import open_source
+    from training.fit.train import fit_sets
 
     ref = open_source(str(bsdf))
     ref_views = render_views(ref.brdf, proto)
@@ -52,12 +53,13 @@ def run_material(bsdf: Path, data_dir: Path, methods, cfg: FitConfig, proto) -> 
             if method != "ours":  # "ours" is the default recipe as it is
                 c.sampling = method.removeprefix("ours-")
             tr, he = sets_for(ref.brdf, c, ref.spec)
-            res, index, c, rule = fit_with_rule([tr], [he], c, desc=f"{ref.name} {method}")[0]
-            model = res.model(index).to_weights()
+            c, rule = dim_rule(c, tr)
+            res = fit_sets([tr], [he], c, desc=f"{ref.name} {method}")
+            model = res.model().to_weights()
             info = {
                 "epochs": res.epochs,
                 "fit_seconds": round(res.seconds, 2),
-                "heldout_loss": res.heldout_loss[index],
+                "heldout_loss": res.heldout_loss[0],
                 "memory_bytes": 4 * model.n_weights,
                 "dim_rule": rule,
             }

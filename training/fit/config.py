@@ -50,11 +50,6 @@ class FitConfig:
     (docs/benchmarks.md, MERL proxy). None: off (the paper recipe)"""
     dim_lr: float = 5e-3
     """the peak learning rate of dim materials (see ``dim_threshold``)"""
-    dim_starts: int = 2
-    """dim materials are fitted this many times, from the seeds seed, seed + 7919, ... (init
-    and batch order; the same training and held-out pairs), keeping the fit with the lowest
-    held-out objective: at lr 5e-3 black-obsidian's MERL refit still fell into a failure mode
-    (SSIM 0.948) on one seed in four, and that fit had the highest held-out objective"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
     large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
@@ -109,7 +104,6 @@ class FitConfig:
         need(1 <= self.batch_size <= 10_000_000, "batch_size must be in [1, 1e7]")
         need(0 < self.lr < 10, "lr must be in (0, 10)")
         need(0 < self.dim_lr < 10, "dim_lr must be in (0, 10)")
-        need(1 <= self.dim_starts <= 16, "dim_starts must be in [1, 16]")
         need(
             self.dim_threshold is None or 0 < self.dim_threshold <= 1,
             "dim_threshold must be in (0, 1] or None",

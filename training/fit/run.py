@@ -59,44 +59,6 @@ def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
     return used, info
 
 
-START_SEED_STEP = 7919
-"""seed offset between the starts of a dim material (``FitConfig.dim_starts``)"""
-
-
-def fit_with_rule(trains, helds, cfg: FitConfig, desc: str = "fit") -> list[tuple]:
-    """Fit K materials with the dim-material rule: materials sharing a learning rate train as
-    one stacked fit; dim ones (``dim_rule``) from ``cfg.dim_starts`` seeds, each material
-    keeping its start with the lowest held-out objective. Returns per material
-    (FitResult, index in it, config used, rule facts for the report)."""
-    import dataclasses
-
-    rules = [dim_rule(cfg, t) for t in trains]
-    groups: dict[float, list[int]] = {}
-    for j, (used, _) in enumerate(rules):
-        groups.setdefault(used.lr, []).append(j)
-    out: list[tuple | None] = [None] * len(trains)
-    for members in groups.values():
-        used, facts = rules[members[0]]
-        n_starts = cfg.dim_starts if facts["dim"] else 1
-        runs = []
-        for start in range(n_starts):
-            run_cfg = dataclasses.replace(used, seed=used.seed + start * START_SEED_STEP)
-            label = f"{desc}, lr {used.lr:g}" + (f", start {start + 1}" if n_starts > 1 else "")
-            runs.append(
-                fit_sets(
-                    [trains[j] for j in members], [helds[j] for j in members], run_cfg, desc=label
-                )
-            )
-        for index, j in enumerate(members):
-            held = [r.heldout_loss[index] for r in runs]
-            best = min(range(n_starts), key=held.__getitem__)
-            info = dict(rules[j][1])
-            if n_starts > 1:
-                info.update(starts_heldout=held, kept_start=best, start_seed_step=START_SEED_STEP)
-            out[j] = (runs[best], index, rules[j][0], info)
-    return out
-
-
 def fit_brdf(brdf: Any, cfg: FitConfig | None = None, desc: str = "fit") -> FitResult:
     """Fit one NBRDF to ``brdf`` (anything with ``fr(wi, wo) -> (N, 3)``), with the
     dim-material rule (``dim_rule``)."""
@@ -106,8 +68,8 @@ def fit_brdf(brdf: Any, cfg: FitConfig | None = None, desc: str = "fit") -> FitR
 
         warnings.warn("anisotropic source fitted with an isotropic network", stacklevel=2)
     train, held = sets_for(brdf, cfg, getattr(brdf, "name", "source"))
-    result, _, _, _ = fit_with_rule([train], [held], cfg, desc=desc)[0]
-    return result
+    cfg, _ = dim_rule(cfg, train)
+    return fit_sets([train], [held], cfg, desc=desc)
 
 
 def make_report(result: FitResult, cfg: FitConfig, source, index: int = 0, **more) -> dict:
@@ -184,5 +146,6 @@ def fit_to_file(
     source = open_source(source_spec, data_dir)
     train, held = sets_for(source.brdf, cfg, source.spec)
     t_data = time.perf_counter() - t0
-    result, index, used, rule = fit_with_rule([train], [held], cfg, desc=source.name)[0]
-    return save_fit(result, used, source, out, index, data_seconds=round(t_data, 3), dim_rule=rule)
+    used, rule = dim_rule(cfg, train)
+    result = fit_sets([train], [held], used, desc=source.name)
+    return save_fit(result, used, source, out, data_seconds=round(t_data, 3), dim_rule=rule)

@@ -334,11 +334,10 @@ def fit_dupuy(
     if len(train) < 16:
         raise ValueError(f"the training set has {len(train)} pairs, need at least 16")
     t0 = time.perf_counter()
-    g = np.random.default_rng(seed)
-    idx = g.choice(len(train), size=min(n, len(train)), replace=False)
-    wi, wo = train.wi[idx], train.wo[idx]
-    cos = np.asarray(train.cos_i[idx], dtype=np.float64)[:, 0]
-    target = np.asarray(train.target[idx], dtype=np.float64)
+    sub = train.subset(n, seed)
+    wi, wo = sub.wi, sub.wo
+    cos = np.asarray(sub.cos_i, dtype=np.float64)[:, 0]
+    target = np.asarray(sub.target, dtype=np.float64)
     f = np.expm1(target) / cos[:, None]
     retro = retro_slice(brdf, n_bins) @ LUMA
     top = float(np.min(retro[ndf_nodes(n_bins) <= math.radians(75)]))

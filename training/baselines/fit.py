@@ -72,11 +72,10 @@ def fit_baseline(
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; known: {', '.join(BASELINES)}")
     model = BASELINES[name]
-    g = np.random.default_rng(seed)
-    idx = g.choice(len(train), size=min(n, len(train)), replace=False)
-    wi = torch.from_numpy(train.wi[idx]).float()
-    wo = torch.from_numpy(train.wo[idx]).float()
-    cos, target = train.cos_i[idx], train.target[idx]
+    sub = train.subset(n, seed)
+    wi = torch.from_numpy(sub.wi).float()
+    wo = torch.from_numpy(sub.wo).float()
+    cos, target = sub.cos_i, sub.target
     t0 = time.perf_counter()
     runs = []
     for start in model.starts():

@@ -33,6 +33,14 @@ class TrainingSet:
     def __len__(self) -> int:
         return self.x.shape[0]
 
+    def subset(self, n: int, seed: int) -> TrainingSet:
+        """A seeded random subset of min(n, len) pairs, drawn without replacement (the
+        baseline fits work on one)."""
+        idx = np.random.default_rng(seed).choice(len(self), size=min(n, len(self)), replace=False)
+        return TrainingSet(
+            self.x[idx], self.cos_i[idx], self.target[idx], self.wi[idx], self.wo[idx]
+        )
+
     def to(self, device: str) -> TrainingSet:
         return TrainingSet(
             self.x.to(device), self.cos_i.to(device), self.target.to(device), self.wi, self.wo

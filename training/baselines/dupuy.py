@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from training.baselines.pairs import pair_subset
 from training.conventions import half_diff_vectors, spherical_to_vector
 
 HALF_PI = math.pi / 2
@@ -331,13 +332,8 @@ def fit_dupuy(
         raise ValueError(f"n_fresnel must be an integer in 2..256, got {n_fresnel!r}")
     if grid < 2 or refine < 0:
         raise ValueError(f"grid must be >= 2 and refine >= 0, got {grid}, {refine}")
-    if len(train) < 16:
-        raise ValueError(f"the training set has {len(train)} pairs, need at least 16")
     t0 = time.perf_counter()
-    sub = train.subset(n, seed)
-    wi, wo = sub.wi, sub.wo
-    cos = np.asarray(sub.cos_i, dtype=np.float64)[:, 0]
-    target = np.asarray(sub.target, dtype=np.float64)
+    wi, wo, cos, target = pair_subset(train, n, seed)
     f = np.expm1(target) / cos[:, None]
     retro = retro_slice(brdf, n_bins) @ LUMA
     top = float(np.min(retro[ndf_nodes(n_bins) <= math.radians(75)]))

@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from training.baselines.pairs import pair_subset
 from training.conventions import half_diff_vectors
 
 HALF_PI = math.pi / 2
@@ -189,13 +190,8 @@ def fit_npf(
         raise ValueError(f"iterations must be an integer in 1..500, got {iterations!r}")
     if not (np.isfinite(smooth) and smooth >= 0):
         raise ValueError(f"smooth must be finite and >= 0, got {smooth}")
-    if len(train) < 16:
-        raise ValueError(f"the training set has {len(train)} pairs, need at least 16")
     t0 = time.perf_counter()
-    sub = train.subset(n, seed)
-    wi, wo = sub.wi, sub.wo
-    cos = np.asarray(sub.cos_i, dtype=np.float64)[:, 0]
-    target = np.asarray(sub.target, dtype=np.float64)
+    wi, wo, cos, target = pair_subset(train, n, seed)
     if not (np.isfinite(target).all() and np.isfinite(wi).all() and np.isfinite(wo).all()):
         raise ValueError("the training set contains NaN or Inf")
     keep = (wi[:, 2] > 1e-6) & (wo[:, 2] > 1e-6)

@@ -42,12 +42,13 @@ class FitConfig:
     docs/benchmarks.md, Fitting speed)"""
     lr: float = 2e-2
     """Adam learning rate (the peak rate for 'onecycle')"""
-    dim_threshold: float | None = 1e-3
+    dim_threshold: float | None = 2e-3
     """the dim-material rule of ``nbrdf fit`` / ``fit-batch``: when the median over the training
     pairs of f_true cos theta_i (mean of RGB) is below this, the fit uses ``dim_lr`` instead of
-    ``lr``. Dark materials (MERL's near-mirrors and dark metallic paints: medians 3e-5 to 7e-4;
-    RGL's measurements 2.8e-3 and up) lost their dim diffuse haze at the high peak rate
-    (docs/benchmarks.md, MERL proxy). None: off (the paper recipe)"""
+    ``lr``. Dark materials (MERL's near-mirrors, dark metals and metallic paints: the 18 MERL
+    medians below 2e-3 lie in 3e-5 to 1.8e-3, the next is 2.5e-3; RGL's measurements 2.8e-3 and
+    up) lost their dim diffuse haze at the high peak rate (docs/benchmarks.md, MERL proxy; the
+    value was chosen on those MERL refits). None: off (the paper recipe)"""
     dim_lr: float = 5e-3
     """the peak learning rate of dim materials (see ``dim_threshold``)"""
     adam_beta2: float = 0.99

@@ -6,7 +6,8 @@ dim haze is visible) beside their local SSIM maps against the teacher (scikit-im
 mean over RGB; dark = low SSIM).
 
 Usage: python benchmarks/merl_proxy_views.py NAME [--seed S] [--set field=value ...]
-Writes benchmarks/results/merl_views_NAME_sS.png and .json (per-view SSIM of table and refit);
+Writes benchmarks/results/merl_views_NAME_sS.png and .json (per-view SSIM of table and refit;
+with --set, the settings join the name, e.g. merl_views_NAME_sS_haze_eps=1e-5);
 about 45 s per material on 2 cores.
 """
 
@@ -89,7 +90,7 @@ def main() -> None:
         kind: {v: image_metrics(rows[kind][v], rows["teacher"][v])["ssim"] for v in views}
         for kind in ("table", "refit")
     }
-    stem = RESULTS / f"merl_views_{args.name}_s{args.seed}"
+    stem = RESULTS / "_".join([f"merl_views_{args.name}_s{args.seed}", *args.set])
     mean = {k: float(np.mean(list(s.values()))) for k, s in scores.items()}
     _panel(
         views,

@@ -150,18 +150,21 @@ def recipe_overrides(pairs: list[str]) -> dict:
     return out
 
 
-def _haze(text: str, option: str = "--haze-eps") -> float | None:
-    """A number or 'none' (``option`` names the flag in the error); 'default': the haze eps."""
-    from training.fit.config import FitConfig
-
-    if text == "default" and option == "--haze-eps":
-        return FitConfig().haze_eps
+def _number_or_none(text: str, option: str) -> float | None:
+    """A number or 'none' (``option`` names the flag in the error)."""
     if text.lower() == "none":
         return None
     try:
         return float(text)
     except ValueError:
         raise ValueError(f"{option} wants a number or 'none', got {text!r}") from None
+
+
+def _haze(text: str) -> float | None:
+    """--haze-eps: a number, 'none', or 'default' (the recommended eps)."""
+    from training.fit.config import FitConfig
+
+    return FitConfig().haze_eps if text == "default" else _number_or_none(text, "--haze-eps")
 
 
 def config_from_args(args):
@@ -186,7 +189,7 @@ def config_from_args(args):
     if args.lr is not None:  # an explicit learning rate holds for every material
         kw["dim_threshold"] = None
     if args.dim_threshold is not None:
-        kw["dim_threshold"] = _haze(args.dim_threshold, "--dim-threshold")
+        kw["dim_threshold"] = _number_or_none(args.dim_threshold, "--dim-threshold")
     kw["dim_lr"] = args.dim_lr
     if args.straight_through is not None:
         kw["straight_through"] = args.straight_through

@@ -240,6 +240,13 @@ def test_dim_material_rule(tmp_path):
         assert not rep["dim_rule"]["dim"] and rep["dim_rule"]["threshold"] is None
         assert rep["options"]["lr"] == (0.01 if "--lr" in extra else 2e-2)
     assert report(dark, "--recipe", "paper")["options"]["lr"] == 5e-4
+    # dead-unit revival: on for dim materials only, --revive sets it for all or turns it off
+    assert report(dark)["options"]["revive_until"] == 0.8
+    assert report(bright)["options"]["revive_until"] is None
+    assert report(bright, "--revive", "0.5")["options"]["revive_until"] == 0.5
+    assert report(dark, "--revive", "none")["options"]["revive_until"] is None
+    assert report(dark, "--recipe", "paper")["options"]["revive_until"] is None
+    assert "revived_units" in report(dark)
     # fit-batch: the dim material forms its own stacked fit at its own rate
     out = tmp_path / "batch"
     assert main(["fit-batch", dark, bright, "lambert:albedo=0.3", "-o", str(out), *TINY]) == 0
@@ -254,6 +261,11 @@ def test_bad_dim_threshold(tmp_path, capsys):
     assert "--dim-threshold wants a number or 'none'" in capsys.readouterr().err
     rc, out = _fit(tmp_path, "lambert", "--dim-threshold", "-1")
     assert rc != 0 and "dim_threshold must be in" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--revive", "often")
+    assert rc != 0 and not out.exists()
+    assert "--revive wants a number or 'none'" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--revive", "2")
+    assert rc != 0 and "revive_until must be in" in capsys.readouterr().err
 
 
 def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):

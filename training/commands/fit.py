@@ -71,6 +71,13 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         "--dim-lr", type=float, default=d.dim_lr, help=f"peak lr of dim materials ({d.dim_lr})"
     )
     p.add_argument(
+        "--revive",
+        default=None,
+        help="revive dead hidden units and dead regions after each epoch within this fraction "
+        f"of the epochs, for every material (default: dim materials only, through "
+        f"{d.dim_revive_until}); 'none': off for all",
+    )
+    p.add_argument(
         "--samples",
         type=_positive_int,
         default=None,
@@ -191,6 +198,8 @@ def config_from_args(args):
     if args.dim_threshold is not None:
         kw["dim_threshold"] = _number_or_none(args.dim_threshold, "--dim-threshold")
     kw["dim_lr"] = args.dim_lr
+    if args.revive is not None:
+        kw["revive_until"] = kw["dim_revive_until"] = _number_or_none(args.revive, "--revive")
     if args.straight_through is not None:
         kw["straight_through"] = args.straight_through
     for key in RECIPE_OPTIONS:

@@ -3,8 +3,8 @@ layout, (K, P) weights), for throughput. Every material gets its own training an
 sets (same seeds, so the same directions) and its own early-stopping state; the loop stops
 when all have stopped. Results equal K separate fits up to float rounding, except that all
 materials see the same batch order and run until the last one stops (keeping each one's best).
-Dim materials (``training.fit.run.dim_rule``) train at their own learning rate, so they form a
-second stacked fit.
+Dim materials (``training.fit.run.dim_rule``) train at their own learning rate, with dead-unit
+revival, so they form a second stacked fit.
 """
 
 from __future__ import annotations
@@ -50,10 +50,10 @@ def fit_batch_to_dir(
     sets = [sets_for(o.brdf, cfg, o.spec) for o in opened]
     t_data = time.perf_counter() - t0
     rules = [dim_rule(cfg, train) for train, _ in sets]
-    # one stacked fit per learning rate: dim materials (``dim_rule``) train at ``dim_lr``
-    groups: dict[float, list[int]] = {}
+    # one stacked fit per recipe: dim materials (``dim_rule``) train at ``dim_lr``, reviving
+    groups: dict[tuple, list[int]] = {}
     for j, (used, _) in enumerate(rules):
-        groups.setdefault(used.lr, []).append(j)
+        groups.setdefault((used.lr, used.revive_until), []).append(j)
     out_dir = Path(out_dir)
     names = output_names([o.name for o in opened], fmt)
     reports: list[dict | None] = [None] * len(sets)

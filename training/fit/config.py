@@ -51,6 +51,10 @@ class FitConfig:
     value was chosen on those MERL refits). None: off (the paper recipe)"""
     dim_lr: float = 5e-3
     """the peak learning rate of dim materials (see ``dim_threshold``)"""
+    dim_revive_until: float | None = 0.8
+    """dim materials also revive dead units and dead regions (``revive_until`` = this): their
+    fits lost up to 13 of the 21 second-layer units, or every unit over the haze region, which
+    then stayed a constant (black-obsidian, docs/benchmarks.md, MERL proxy). None: no revival"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
     large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
@@ -76,6 +80,15 @@ class FitConfig:
     pair (dead at init or during training: zero gradient, stuck at f = 0) still learns. Small
     networks need it: with seed 0 and the 'torch' init, the (w, w) networks of widths 4 to 16
     start with an output channel dead on > 99 % of pairs"""
+    revive_until: float | None = None
+    """revive dead hidden units (``training.fit.revive``) after every epoch that ends within
+    this fraction of max_epochs (None: never); a unit is dead when it is zero on all of the
+    first ``revive_probe`` held-out inputs"""
+    revive_dead_share: float | None = 0.01
+    """with revival on, also re-draw one unit of a layer under which more than this share of
+    the probe inputs finds every unit off (``training.fit.revive``; None: only dead units)"""
+    revive_probe: int = 8192
+    """held-out inputs on which a unit must be zero to count as dead"""
     seed: int = 0
     """seeds the samples, the held-out set, the init and the batch order"""
     device: str = "cpu"
@@ -106,6 +119,10 @@ class FitConfig:
         need(0 < self.lr < 10, "lr must be in (0, 10)")
         need(0 < self.dim_lr < 10, "dim_lr must be in (0, 10)")
         need(
+            self.dim_revive_until is None or 0 < self.dim_revive_until <= 1,
+            "dim_revive_until must be in (0, 1] or None",
+        )
+        need(
             self.dim_threshold is None or 0 < self.dim_threshold <= 1,
             "dim_threshold must be in (0, 1] or None",
         )
@@ -115,6 +132,15 @@ class FitConfig:
         need(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}")
         need(self.init in INITS, f"init must be one of {INITS}")
         need(self.patience is None or self.patience >= 1, "patience must be >= 1 or None")
+        need(
+            self.revive_until is None or 0 < self.revive_until <= 1,
+            "revive_until must be in (0, 1] or None",
+        )
+        need(
+            self.revive_dead_share is None or 0 < self.revive_dead_share < 1,
+            "revive_dead_share must be in (0, 1) or None",
+        )
+        need(16 <= self.revive_probe <= 1_000_000, "revive_probe must be in [16, 1e6]")
         need(1 <= self.threads <= 64, "threads must be in [1, 64]")
         return self
 

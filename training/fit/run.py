@@ -40,21 +40,26 @@ def sets_for(brdf: Any, cfg: FitConfig, what: str = "source"):
 
 
 def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
-    """The recipe for one material's training set: ``cfg``, or with ``lr = cfg.dim_lr`` when
-    the median of f_true cos theta_i (mean of RGB, from the stored log(1 + f cos)) is below
-    ``cfg.dim_threshold``; plus the facts for the report."""
+    """The recipe for one material's training set: ``cfg``, or with ``lr = cfg.dim_lr`` and
+    dead-unit revival through ``cfg.dim_revive_until`` when the median of f_true cos theta_i
+    (mean of RGB, from the stored log(1 + f cos)) is below ``cfg.dim_threshold``; plus the
+    facts for the report."""
     import dataclasses
 
     import torch
 
     median = float(torch.expm1(train.target.double()).mean(1).median())
     dim = cfg.dim_threshold is not None and median < cfg.dim_threshold
-    used = dataclasses.replace(cfg, lr=cfg.dim_lr) if dim else cfg
+    used = cfg
+    if dim:
+        revive = cfg.revive_until if cfg.dim_revive_until is None else cfg.dim_revive_until
+        used = dataclasses.replace(cfg, lr=cfg.dim_lr, revive_until=revive)
     info = {
         "median_f_cos": median,
         "threshold": cfg.dim_threshold,
         "dim": dim,
         "lr": used.lr,
+        "revive_until": used.revive_until,
     }
     return used, info
 
@@ -95,6 +100,7 @@ def make_report(result: FitResult, cfg: FitConfig, source, index: int = 0, **mor
         "options": cfg.to_dict(),
         "hidden": list(result.hidden),
         "n_weights": int(result.flat.shape[1]),
+        "revived_units": result.revived[index] if result.revived else 0,
         "history": [
             {
                 **h,

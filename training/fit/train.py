@@ -23,6 +23,7 @@ from torch import Tensor
 
 from training.fit.config import FitConfig
 from training.fit.dataset import TrainingSet
+from training.fit.revive import revive_dead_units
 from training.fit.step import loss_and_grad
 from training.model import NBRDF, batched_raw, expm1_relu, flatten, n_weights, unflatten
 
@@ -106,7 +107,9 @@ class FitResult:
     stopped: str
     """'max_epochs' | 'early_stopping' | 'target_loss' | 'time_limit'"""
     history: list[dict] = field(default_factory=list)
-    """per epoch: epoch, seconds, train (K), heldout (K), lr"""
+    """per epoch: epoch, seconds, train (K), heldout (K), lr, revived (K)"""
+    revived: list[int] = field(default_factory=list)
+    """per material, dead hidden units revived during the fit (``FitConfig.revive_until``)"""
 
     def model(self, index: int = 0) -> NBRDF:
         net = NBRDF(self.hidden, self.anisotropic)
@@ -183,6 +186,8 @@ def fit_sets(
     steps = math.ceil(n / bs)
     sched = _scheduler(opt, cfg, steps)
     gen = torch.Generator().manual_seed(cfg.seed + 7)
+    revive_gen = torch.Generator().manual_seed(cfg.seed + 11)
+    revived = [0] * k
     best, best_eq1 = _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg)
     best_flat, best_epoch = flat.detach().clone(), [0] * k
     best_train = [float("nan")] * k
@@ -213,6 +218,12 @@ def fit_sets(
                 sched.step()
             run += per * batch.shape[2]
         train_loss = (run / n).cpu()
+        now = [0] * k
+        if cfg.revive_until is not None and epoch <= cfg.revive_until * cfg.max_epochs:
+            now = revive_dead_units(
+                flat, opt, hidden, hx[:, : cfg.revive_probe], revive_gen, cfg.revive_dead_share
+            )
+            revived = [a + b for a, b in zip(revived, now)]
         held, held_eq1 = (v.cpu() for v in _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg))
         better = held < best.cpu() * (1 - cfg.min_delta)
         improved = held < best.cpu()
@@ -235,6 +246,7 @@ def fit_sets(
                 "heldout": [float(v) for v in held],
                 "heldout_eq1": [float(v) for v in held_eq1],
                 "lr": float(opt.param_groups[0]["lr"]),
+                "revived": now,
             }
         )
         bar.set_postfix(
@@ -264,4 +276,5 @@ def fit_sets(
         seconds=time.perf_counter() - t0,
         stopped=stopped,
         history=history,
+        revived=revived,
     )

@@ -44,8 +44,7 @@ def test_revive_brings_back_dead_units_without_changing_the_output():
     alive = _alive(flat.detach(), hidden, x)
     assert alive[0][1].all() and alive[1][1].all()
     torch.testing.assert_close(batched_raw(unflatten(flat.detach(), hidden), x), raw_before)
-    if revived[0] == 0:
-        assert torch.equal(flat.detach()[0], net0_before)
+    assert revived[0] == 0 and torch.equal(flat.detach()[0], net0_before)  # nothing dead there
     state = opt.state[flat]
     assert float(state["exp_avg"][1, pos_b1 + 2]) == 0.0
     assert float(state["exp_avg_sq"][1, pos_b2 + 4]) == 0.0

@@ -17,17 +17,7 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor
 
-from training.model import layer_shapes
-
-
-def _offsets(hidden: Sequence[int]) -> list[tuple[int, int, int, int]]:
-    """(weight offset, bias offset, out, in) of each layer in the flat layout of
-    ``training.model.flatten`` (W row-major (out, in), then b)."""
-    out, pos = [], 0
-    for o, i in layer_shapes(hidden):
-        out.append((pos, pos + o * i, o, i))
-        pos += o * i + o
-    return out
+from training.model import unflatten
 
 
 @torch.no_grad()
@@ -48,43 +38,34 @@ def revive_dead_units(
     times the norm of its outgoing weights) re-drawn, with its bias set on those inputs so that
     it fires on half of them. Returns the number of units revived per network."""
     state = opt.state.get(flat, {})
-    moments = [state[k] for k in ("exp_avg", "exp_avg_sq") if k in state]
-    offs = _offsets(hidden)
+    # ``unflatten`` slices, so these are views: writing them writes ``flat`` and Adam's moments
+    layers = unflatten(flat.data, hidden)
+    moments = [unflatten(state[m], hidden) for m in ("exp_avg", "exp_avg_sq") if m in state]
     revived = [0] * flat.shape[0]
     for k in range(flat.shape[0]):
         h = x[k]
-        for layer in range(len(offs) - 1):
-            w_at, b_at, o, i = offs[layer]
-            w = flat[k, w_at : w_at + o * i].view(o, i)
-            pre = torch.addmm(flat[k, b_at : b_at + o], h, w.T)  # (M, o)
+        for j in range(len(layers) - 1):
+            w, b = layers[j]
+            w_next = layers[j + 1][0]
+            o, i = w.shape[1:]
+            pre = torch.addmm(b[k], h, w[k].T)  # (M, o)
             dead = torch.nonzero(~(pre > 0).any(0)).flatten().tolist()
-            nw_at, _, no, ni = offs[layer + 1]
             targets: list[tuple[int, Tensor | None]] = [(u, None) for u in dead]
             off = ~(pre > 0).any(1)  # probe rows under which every unit of the layer is off
             if dead_share is not None and float(off.float().mean()) > dead_share:
                 if dead:  # aim the first dead unit at the dead region
                     targets[0] = (dead[0], off)
                 else:  # re-draw the least used unit there
-                    w_next = flat[k, nw_at : nw_at + no * ni].view(no, ni)
-                    use = torch.relu(pre).mean(0) * w_next.norm(dim=0)
+                    use = torch.relu(pre).mean(0) * w_next[k].norm(dim=0)
                     targets.append((int(use.argmin()), off))
             for u, rows in targets:
                 a = math.sqrt(6.0 / (i + o))
                 row = ((torch.rand(i, generator=gen) * 2 - 1) * a).to(flat)
                 z = h @ row
-                on = z if rows is None else z[rows]
-                bias = -torch.quantile(on.float(), 0.5).to(flat)
-                touched = [
-                    torch.arange(w_at + u * i, w_at + (u + 1) * i),
-                    torch.tensor([b_at + u]),
-                    nw_at + torch.arange(no) * ni + u,
-                ]
-                flat[k, touched[0]] = row
-                flat[k, touched[1]] = bias
-                flat[k, touched[2]] = 0.0
-                idx = torch.cat(touched).to(flat.device)
+                bias = -torch.quantile((z if rows is None else z[rows]).float(), 0.5).to(flat)
+                w[k, u], b[k, u], w_next[k, :, u] = row, bias, 0.0
                 for m in moments:
-                    m[k, idx] = 0.0
+                    m[j][0][k, u], m[j][1][k, u], m[j + 1][0][k, :, u] = 0.0, 0.0, 0.0
                 pre[:, u] = z + bias
                 revived[k] += 1
             h = torch.relu(pre)

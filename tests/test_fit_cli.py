@@ -61,6 +61,10 @@ def test_fit_options_reach_the_report(tmp_path):
     assert opts["init"] == "torch" and opts["adam_beta2"] == 0.95
     assert rep["n_weights"] == 6 * 8 + 8 + 8 * 8 + 8 + 8 * 3 + 3
     assert rep["source_kind"] == "analytic" and len(rep["source_sha256"]) == 64
+    import torch
+
+    assert rep["machine"]["torch"] == torch.__version__  # fits are reproducible per release
+    assert rep["machine"]["numpy"] == np.__version__
     rc, out = _fit(
         tmp_path, "lambert", "--haze-eps", "0.01", "--haze-weight", "0.5", name="h.nbrdf.json"
     )
@@ -294,7 +298,7 @@ def test_bench_merl_seeds_and_recipe_overrides(tmp_path, capsys, released_dir):
     assert row["ssim"] == row["ssim_by_seed"]["0"]
     assert row["ssim_min"] == min(row["ssim_by_seed"].values())
     assert row["ssim_by_seed"]["0"] != row["ssim_by_seed"]["3"]  # two seeds, two fits
-    assert doc["summary"]["n"] == 1
+    assert doc["summary"]["n"] == 1 and doc["machine"]["torch"]
     assert out.with_suffix(".png").stat().st_size > 1000
     # --resume keeps the finished row (no refit: same numbers) and refuses other settings
     assert main([*argv, "--resume"]) == 0

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from training.fit.config import FitConfig
+from training.fit.run import machine
 
 DEFAULT_MERL = (
     "blue-acrylic",
@@ -51,6 +52,7 @@ def _proxy_doc(rows: dict, cfg: FitConfig, seeds: list[int], proto) -> dict:
         "seeds": seeds,
         "protocol": proto.__dict__,
         "tabulation": "reciprocal mean (f(wi, wo) + f(wo, wi)) / 2 at each bin",
+        "machine": machine(),
         "summary": {
             "mean_ssim": float(np.mean([r["ssim"] for r in rows.values()])),
             "min_ssim": float(min(r["ssim"] for r in rows.values())),

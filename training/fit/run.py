@@ -77,6 +77,21 @@ def fit_brdf(brdf: Any, cfg: FitConfig | None = None, desc: str = "fit") -> FitR
     return fit_sets([train], [held], cfg, desc=desc)
 
 
+def machine() -> dict:
+    """What a fit ran on: fits are deterministic for a seed within one environment, but another
+    torch or numpy release can change float summation order, and with it the fit (by about the
+    spread between seeds on the dim materials)."""
+    import numpy
+    import torch
+
+    return {
+        "python": platform.python_version(),
+        "cpu": platform.processor() or "",
+        "torch": torch.__version__,
+        "numpy": numpy.__version__,
+    }
+
+
 def make_report(result: FitResult, cfg: FitConfig, source, index: int = 0, **more) -> dict:
     return {
         "source": source.spec,
@@ -110,7 +125,7 @@ def make_report(result: FitResult, cfg: FitConfig, source, index: int = 0, **mor
             }
             for h in result.history
         ],
-        "machine": {"python": platform.python_version(), "cpu": platform.processor() or ""},
+        "machine": machine(),
         **more,
     }
 

@@ -62,7 +62,10 @@ def test_latents_are_encodings_of_the_released_weights(bundle, released_dir):
     names = ["blue-acrylic", "white-fabric", "alumina-oxide"]
     flat = np.stack([keras_h5.read(released_dir / f"{n}.h5").flat() for n in names])
     z = bundle.encode(flat)
-    np.testing.assert_allclose(z, np.stack([bundle.material(n).latent for n in names]), atol=1e-4)
+    # float32 encoder: the committed latents were made with an older torch, and torch 2.15.0
+    # differs from them by up to 1.6e-4 (latents are O(1); materials differ by O(1))
+    stored = np.stack([bundle.material(n).latent for n in names])
+    np.testing.assert_allclose(z, stored, atol=1e-3)
     w = bundle.decode_weights(z[0], name="blue-acrylic")
     assert w.hidden == (21, 21) and w.extra["decoded"] and "decoded" in w.source
     np.testing.assert_allclose(w.flat(), bundle.decode(z[:1])[0])

@@ -43,3 +43,33 @@ def test_numpy_and_torch_match_golden():
     model = NBRDF.from_weights(weights)
     fr_t = model.fr(torch.tensor(wi, dtype=torch.float32), torch.tensor(wo, dtype=torch.float32))
     np.testing.assert_allclose(fr_t.detach().numpy(), expected_fr, rtol=1e-4, atol=1e-5)
+
+
+def test_check_allows_last_bit_rounding_and_nothing_more(tmp_path, capsys):
+    """``vectors --check`` accepts another numpy's last-bit rounding of the float64 forward pass
+    (seen between numpy releases), and refuses any real change, naming where it is."""
+    import json
+
+    doc = golden.make()
+    fr = doc["cases"][0]["fr"]
+    ulp = json.loads(json.dumps(doc))
+    ulp["cases"][0]["fr"][0] = float(np.nextafter(fr[0], np.inf))
+    assert golden.differences(doc, ulp) == []
+    for change, expect in (
+        (lambda d: d["cases"][0]["fr"].__setitem__(0, fr[0] * (1 + 1e-9)), "/cases/0/fr/0"),
+        (lambda d: d["cases"].pop(), "/cases: length"),
+        (lambda d: d["cases"][3].__setitem__("kind", "other"), "/cases/3/kind"),
+        (lambda d: d["cases"][3].__setitem__("upper_hemisphere", 1), "/cases/3/upper_hemisphere"),
+        (lambda d: d.pop("cases"), "keys"),
+    ):
+        bad = json.loads(json.dumps(doc))
+        change(bad)
+        diffs = golden.differences(doc, bad)
+        assert diffs and expect in diffs[0]
+        path = tmp_path / "g.json"
+        path.write_text(json.dumps(bad))
+        assert main(["vectors", "--check", "--output", str(path)]) == 1
+        assert expect in capsys.readouterr().err
+    path.write_text("{not json")
+    assert main(["vectors", "--check", "--output", str(path)]) == 1
+    assert "unreadable" in capsys.readouterr().err

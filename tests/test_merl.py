@@ -27,7 +27,10 @@ def test_file_layout(table_file, blue_acrylic):
     td, pd = 10 / 90 * np.pi / 2, 30 / 180 * np.pi
     wi, wo = angles_to_directions(np.array([th]), np.zeros(1), np.array([td]), np.array([pd]))
     mean = 0.5 * (blue_acrylic.fr(wi, wo)[0] + blue_acrylic.fr(wo, wi)[0])
-    np.testing.assert_allclose(blocks[:, 40, 10, 30] * merl.SCALE, mean, rtol=1e-6)
+    # float32 network output: numpy 2.4.6 rounds it 3e-6 apart from the table's writer; a
+    # neighbouring bin differs by far more (the next assertion)
+    np.testing.assert_allclose(blocks[:, 40, 10, 30] * merl.SCALE, mean, rtol=2e-5)
+    assert np.abs(blocks[:, 41, 10, 30] / blocks[:, 40, 10, 30] - 1).max() > 1e-3
     assert blocks[0, 89, 89, 0] == -1.0  # below the horizon: invalid
 
 

@@ -100,5 +100,34 @@ def dumps(doc: dict) -> str:
     return json.dumps(doc, indent=1) + "\n"
 
 
+def differences(new: object, old: object, rtol: float = 1e-12, where: str = "") -> list[str]:
+    """Where ``old`` (the committed document) differs from ``new`` (made now): keys, lengths,
+    strings, booleans exactly; numbers to ``rtol`` relative (1e-15 absolute near 0), since
+    another numpy release may round the float64 forward pass differently in the last bit."""
+    if isinstance(new, dict) and isinstance(old, dict):
+        if new.keys() != old.keys():
+            return [f"{where or '/'}: keys {sorted(old)} != {sorted(new)}"]
+        return [d for k in new for d in differences(new[k], old[k], rtol, f"{where}/{k}")]
+    if isinstance(new, list) and isinstance(old, list):
+        if len(new) != len(old):
+            return [f"{where}: length {len(old)} != {len(new)}"]
+        return [
+            d
+            for i, (a, b) in enumerate(zip(new, old))
+            for d in differences(a, b, rtol, f"{where}/{i}")
+        ]
+    numbers = (int, float)
+    if (
+        isinstance(new, numbers)
+        and isinstance(old, numbers)
+        and not isinstance(new, bool)
+        and not isinstance(old, bool)
+    ):
+        if abs(new - old) <= max(rtol * max(abs(new), abs(old)), 1e-15):
+            return []
+        return [f"{where}: {old!r} != {new!r}"]
+    return [] if new == old and type(new) is type(old) else [f"{where}: {old!r} != {new!r}"]
+
+
 def load() -> dict:
     return json.loads(GOLDEN_PATH.read_text())

@@ -125,13 +125,21 @@ def cmd_vectors(args) -> int:
     from training import golden
 
     path = args.output or golden.GOLDEN_PATH
-    text = golden.dumps(golden.make())
+    doc = golden.make()
     if args.check:
-        if not Path(path).is_file() or Path(path).read_text() != text:
-            print(f"{path} is out of date: run 'nbrdf vectors'", file=sys.stderr)
+        try:
+            diffs = golden.differences(doc, json.loads(Path(path).read_text()))
+        except (OSError, json.JSONDecodeError) as exc:
+            diffs = [f"unreadable ({exc})"]
+        if diffs:
+            shown = "; ".join(diffs[:3]) + (
+                f"; and {len(diffs) - 3} more" if len(diffs) > 3 else ""
+            )
+            print(f"{path} is out of date ({shown}): run 'nbrdf vectors'", file=sys.stderr)
             return 1
-        print(f"{path} is up to date")
+        print(f"{path} is up to date (numbers to 1e-12 relative)")
         return 0
+    text = golden.dumps(doc)
     from training.formats.errors import atomic_write_text
 
     atomic_write_text(path, text)

@@ -251,6 +251,16 @@ def test_dim_material_rule(tmp_path):
     assert report(dark, "--revive", "none")["options"]["revive_until"] is None
     assert report(dark, "--recipe", "paper")["options"]["revive_until"] is None
     assert "revived_units" in report(dark)
+    # haze eps: dim materials use --dim-haze-eps; an explicit --haze-eps holds for all
+    rep = report(dark)
+    assert rep["options"]["haze_eps"] == rep["dim_rule"]["haze_eps"] == 1e-4
+    assert "log(0.0001 + f_true" in rep["loss"]
+    assert report(bright)["options"]["haze_eps"] == 1e-3
+    assert report(dark, "--haze-eps", "0.01")["options"]["haze_eps"] == 0.01
+    assert report(dark, "--dim-haze-eps", "none")["options"]["haze_eps"] == 1e-3
+    assert report(dark, "--dim-haze-eps", "3e-4")["options"]["haze_eps"] == 3e-4
+    assert report(dark, "--haze-eps", "none")["options"]["haze_eps"] is None
+    assert report(dark, "--recipe", "paper")["options"]["haze_eps"] is None
     # fit-batch: the dim material forms its own stacked fit at its own rate
     out = tmp_path / "batch"
     assert main(["fit-batch", dark, bright, "lambert:albedo=0.3", "-o", str(out), *TINY]) == 0
@@ -270,6 +280,11 @@ def test_bad_dim_threshold(tmp_path, capsys):
     assert "--revive wants a number or 'none'" in capsys.readouterr().err
     rc, out = _fit(tmp_path, "lambert", "--revive", "2")
     assert rc != 0 and "revive_until must be in" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--dim-haze-eps", "tiny")
+    assert rc != 0 and not out.exists()
+    assert "--dim-haze-eps wants a number or 'none'" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--dim-haze-eps", "5")
+    assert rc != 0 and "dim_haze_eps must be in" in capsys.readouterr().err
 
 
 def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):

@@ -71,6 +71,12 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         "--dim-lr", type=float, default=d.dim_lr, help=f"peak lr of dim materials ({d.dim_lr})"
     )
     p.add_argument(
+        "--dim-haze-eps",
+        default=None,
+        help=f"haze eps of dim materials (default {d.dim_haze_eps}; 'none': --haze-eps for "
+        "all, as with an explicit --haze-eps)",
+    )
+    p.add_argument(
         "--revive",
         default=None,
         help="revive dead hidden units and dead regions after each epoch within this fraction "
@@ -198,6 +204,10 @@ def config_from_args(args):
     if args.dim_threshold is not None:
         kw["dim_threshold"] = _number_or_none(args.dim_threshold, "--dim-threshold")
     kw["dim_lr"] = args.dim_lr
+    if args.haze_eps != "default":  # an explicit eps holds for every material
+        kw["dim_haze_eps"] = None
+    if args.dim_haze_eps is not None:
+        kw["dim_haze_eps"] = _number_or_none(args.dim_haze_eps, "--dim-haze-eps")
     if args.revive is not None:
         kw["revive_until"] = kw["dim_revive_until"] = _number_or_none(args.revive, "--revive")
     if args.straight_through is not None:

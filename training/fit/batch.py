@@ -53,7 +53,7 @@ def fit_batch_to_dir(
     # one stacked fit per recipe: dim materials (``dim_rule``) train at ``dim_lr``, reviving
     groups: dict[tuple, list[int]] = {}
     for j, (used, _) in enumerate(rules):
-        groups.setdefault((used.lr, used.revive_until), []).append(j)
+        groups.setdefault((used.lr, used.revive_until, used.haze_eps), []).append(j)
     out_dir = Path(out_dir)
     names = output_names([o.name for o in opened], fmt)
     reports: list[dict | None] = [None] * len(sets)

@@ -55,6 +55,11 @@ class FitConfig:
     """dim materials also revive dead units and dead regions (``revive_until`` = this): their
     fits lost up to 13 of the 21 second-layer units, or every unit over the haze region, which
     then stayed a constant (black-obsidian, docs/benchmarks.md, MERL proxy). None: no revival"""
+    dim_haze_eps: float | None = 1e-4
+    """dim materials (see ``dim_threshold``) also use this ``haze_eps`` when the haze term is
+    on: their SSIM is lost on values below 1e-4, largely where the reference is exactly 0, which
+    eps 1e-3 weighs little (MERL proxy, 18 dim materials, seeds 0 and 1: docs/benchmarks.md).
+    None: keep ``haze_eps``"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
     large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
@@ -125,6 +130,10 @@ class FitConfig:
         need(
             self.dim_threshold is None or 0 < self.dim_threshold <= 1,
             "dim_threshold must be in (0, 1] or None",
+        )
+        need(
+            self.dim_haze_eps is None or 1e-8 <= self.dim_haze_eps <= 1.0,
+            "dim_haze_eps must be in [1e-8, 1] or None",
         )
         need(0 < self.adam_beta2 < 1, "adam_beta2 must be in (0, 1)")
         need(self.haze_eps is None or 1e-8 <= self.haze_eps <= 1.0, "haze_eps: [1e-8, 1]")

@@ -40,10 +40,10 @@ def sets_for(brdf: Any, cfg: FitConfig, what: str = "source"):
 
 
 def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
-    """The recipe for one material's training set: ``cfg``, or with ``lr = cfg.dim_lr`` and
-    dead-unit revival through ``cfg.dim_revive_until`` when the median of f_true cos theta_i
-    (mean of RGB, from the stored log(1 + f cos)) is below ``cfg.dim_threshold``; plus the
-    facts for the report."""
+    """The recipe for one material's training set: ``cfg``, or with ``lr = cfg.dim_lr``,
+    dead-unit revival through ``cfg.dim_revive_until`` and ``haze_eps = cfg.dim_haze_eps`` (when
+    the haze term is on) when the median of f_true cos theta_i (mean of RGB, from the stored
+    log(1 + f cos)) is below ``cfg.dim_threshold``; plus the facts for the report."""
     import dataclasses
 
     import torch
@@ -53,13 +53,17 @@ def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
     used = cfg
     if dim:
         revive = cfg.revive_until if cfg.dim_revive_until is None else cfg.dim_revive_until
-        used = dataclasses.replace(cfg, lr=cfg.dim_lr, revive_until=revive)
+        haze = cfg.haze_eps
+        if haze is not None and cfg.dim_haze_eps is not None:
+            haze = cfg.dim_haze_eps
+        used = dataclasses.replace(cfg, lr=cfg.dim_lr, revive_until=revive, haze_eps=haze)
     info = {
         "median_f_cos": median,
         "threshold": cfg.dim_threshold,
         "dim": dim,
         "lr": used.lr,
         "revive_until": used.revive_until,
+        "haze_eps": used.haze_eps,
     }
     return used, info
 

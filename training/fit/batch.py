@@ -9,6 +9,7 @@ revival, so they form a second stacked fit.
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from pathlib import Path
@@ -50,10 +51,12 @@ def fit_batch_to_dir(
     sets = [sets_for(o.brdf, cfg, o.spec) for o in opened]
     t_data = time.perf_counter() - t0
     rules = [dim_rule(cfg, train) for train, _ in sets]
-    # one stacked fit per recipe: dim materials (``dim_rule``) train at ``dim_lr``, reviving
-    groups: dict[tuple, list[int]] = {}
+    # one stacked fit per recipe (the stacked networks share one Adam rate and one loss): dim
+    # materials (``dim_rule``) get their own, keyed by the whole recipe ``dim_rule`` returned
+    groups: dict[str, list[int]] = {}
     for j, (used, _) in enumerate(rules):
-        groups.setdefault((used.lr, used.revive_until, used.haze_eps), []).append(j)
+        key = json.dumps(used.to_dict(), sort_keys=True, default=str)
+        groups.setdefault(key, []).append(j)
     out_dir = Path(out_dir)
     names = output_names([o.name for o in opened], fmt)
     reports: list[dict | None] = [None] * len(sets)

@@ -11,18 +11,21 @@ one-sided table of before (the network at phi_d in [0, pi) alone, ``reciprocal=F
 the network's own reciprocal mean (f(wi, wo) + f(wo, wi)) / 2 as a continuous BRDF: roughly what
 any reciprocal representation, tabulated or not, can reach.
 
-Usage: python benchmarks/merl_table_ceiling.py [NAMES ...]   (default: the proxy's 10 names)
-Writes benchmarks/results/fit_merl_table.json (about 15 s per material).
+Usage: python benchmarks/merl_table_ceiling.py [NAMES ...] [--teachers merl|rgl|nielsen]
+[--refits PROXY.json] [--out PATH]   (default: the proxy's 10 MERL names; ``--refits``: the
+``nbrdf bench-fit merl`` result whose refit SSIM is shown beside each table)
+Writes benchmarks/results/fit_merl_table.json by default (about 15 s per material).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import tempfile
 from pathlib import Path
 
-from training.fit.bench_merl import DEFAULT_MERL
+from training.fit.bench_merl import DEFAULT_MERL, TEACHERS, teacher_path
 
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 PROXY_10 = DEFAULT_MERL[:10]
@@ -48,15 +51,18 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("names", nargs="*", default=list(PROXY_10))
     ap.add_argument("--data-dir", type=Path, default=Path("data"))
+    ap.add_argument("--teachers", choices=TEACHERS, default="merl")
+    ap.add_argument("--refits", type=Path, default=RESULTS / "fit_merl.json")
     ap.add_argument("--out", type=Path, default=RESULTS / "fit_merl_table.json")
     args = ap.parse_args()
     refits = {}
-    refit_path = RESULTS / "fit_merl.json"
-    if refit_path.is_file():
-        refits = json.loads(refit_path.read_text()).get("materials", {})
+    if args.refits.is_file():
+        refits = json.loads(args.refits.read_text()).get("materials", {})
+    for name in args.names:  # every name checked before the first table
+        teacher_path(name, args.data_dir, args.teachers)
     rows = {}
     for name in args.names:
-        teacher = keras_h5.read(args.data_dir / "nbrdf" / "merl" / f"{name}.h5")
+        teacher = keras_h5.read(teacher_path(name, args.data_dir, args.teachers))
         ref_views = render_views(teacher, proto)
         tables = {}
         with tempfile.TemporaryDirectory() as tmp:
@@ -82,8 +88,9 @@ def main() -> None:
             flush=True,
         )
     doc = {
-        "command": "python benchmarks/merl_table_ceiling.py"
-        + ("" if tuple(args.names) == PROXY_10 else " " + " ".join(args.names)),
+        "command": "python " + " ".join(sys.argv),
+        "teachers": args.teachers,
+        "refits": str(args.refits),
         "protocol": proto.__dict__,
         "materials": rows,
         "table_below_0.995": sorted(n for n, r in rows.items() if r["table_ssim"] < 0.995),

@@ -324,6 +324,33 @@ def test_bench_merl_seeds_and_recipe_overrides(tmp_path, capsys, released_dir):
     assert json.loads(out.read_text())["materials"] == doc["materials"]
 
 
+def test_bench_merl_other_teachers(tmp_path, capsys, released_dir):
+    """--teachers nielsen refits released Nielsen networks; a name missing from the set is
+    refused before any fit, naming the set; a result is not resumed with other teachers."""
+    data = tmp_path / "data"
+    for db, name in (("nielsen", "bluebook"), ("merl", "blue-acrylic")):
+        (data / "nbrdf" / db).mkdir(parents=True)
+        (data / "nbrdf" / db / f"{name}.h5").symlink_to(released_dir / f"{name}.h5")
+    out = tmp_path / "proxy.json"
+    argv = ["bench-fit", "merl", "--teachers", "nielsen", "--size", "16"]
+    argv += ["--data-dir", str(data), "--out", str(out)]
+    for pair in ("samples=3000", "holdout=500", "max_epochs=2"):
+        argv += ["--set", pair]
+    assert main(argv) == 0  # no --materials: every network of the set
+    doc = json.loads(out.read_text())
+    assert doc["teachers"] == "nielsen" and list(doc["materials"]) == ["bluebook"]
+    assert 0 < doc["materials"]["bluebook"]["ssim"] <= 1
+    assert main([*argv, "--materials", "all", "--resume"]) == 0  # 'all': the same set, done
+    assert "1 done, 0 to go" in capsys.readouterr().out
+    assert main([*argv, "--materials", "blue-acrylic", "--resume"]) != 0
+    err = capsys.readouterr().err
+    assert "no released nielsen network named 'blue-acrylic'" in err
+    merl_argv = [a if a != "nielsen" else "merl" for a in argv]
+    assert main([*merl_argv, "--materials", "blue-acrylic", "--resume"]) != 0
+    assert "different teachers" in capsys.readouterr().err
+    assert json.loads(out.read_text()) == doc
+
+
 @pytest.mark.parametrize(
     "pair, message",
     [

@@ -280,7 +280,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--materials",
         nargs="*",
         default=None,
-        help="RGL .bsdf files (speed, accuracy) or MERL names (merl, batch)",
+        help="RGL .bsdf files (speed, accuracy) or released network names (merl: of the "
+        "--teachers set, default the fixed 10 MERL names, or 'all'; batch: MERL names)",
+    )
+    bench.add_argument(
+        "--teachers",
+        choices=["merl", "rgl", "nielsen"],
+        default="merl",
+        help="merl: the released networks to tabulate and refit (default merl; rgl and nielsen "
+        "are materials the recipe was not tuned on)",
     )
     bench.add_argument(
         "--methods",
@@ -421,9 +429,13 @@ def cmd_bench(args) -> int:
 
         names = args.materials or list(bench_merl.DEFAULT_MERL)
         if args.which == "merl":
+            if names == ["all"] or (not args.materials and args.teachers != "merl"):
+                names = bench_merl.teacher_names(data_dir, args.teachers)
             overrides = recipe_overrides(args.set)
             cfg = FitConfig(**{"progress": False, "threads": args.threads, **overrides}).validate()
-            bench_merl.run_proxy(names, data_dir, out, proto, cfg, args.seeds, args.resume)
+            bench_merl.run_proxy(
+                names, data_dir, out, proto, cfg, args.seeds, args.resume, args.teachers
+            )
         else:
             bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))
     else:

@@ -1,6 +1,8 @@
 """``nbrdf bench-fit merl``: the MERL-format proxy. Each released MERL NBRDF (the teacher) is
 tabulated to a MERL ``.binary`` in a temporary folder, refitted from that file with the
-recommended recipe, and the refit is scored against the teacher (goal: SSIM >= 0.995).
+recommended recipe, and the refit is scored against the teacher (goal: SSIM >= 0.995). The
+teachers are the released MERL networks by default; ``teachers="rgl"`` or ``"nielsen"`` takes the
+released networks of those databases instead, materials on which the recipe was not tuned.
 ``nbrdf bench-fit batch``: the same binaries fitted with ``fit-batch`` against one at a time,
 with a fixed epoch count so both do the same work (materials per minute)."""
 
@@ -33,20 +35,45 @@ DEFAULT_MERL = (
 )
 
 
-def tabulate(names, data_dir: Path, folder: Path) -> Iterator[Path]:
-    """Write ``folder/NAME.binary`` from each released MERL NBRDF, one at a time (35 MB each)."""
+TEACHERS = ("merl", "rgl", "nielsen")
+"""the released databases a proxy can take its teachers from (``data/nbrdf/<set>/NAME.h5``)"""
+
+
+def teacher_names(data_dir: Path, teachers: str = "merl") -> list[str]:
+    """Every released network of the set ``teachers`` under ``data_dir`` (sorted names)."""
+    if teachers not in TEACHERS:
+        raise ValueError(f"teachers must be one of {TEACHERS}, got {teachers!r}")
+    folder = data_dir / "nbrdf" / teachers
+    names = sorted(p.stem for p in folder.glob("*.h5"))
+    if not names:
+        raise ValueError(f"no released {teachers} networks in {folder}: run 'nbrdf data fetch'")
+    return names
+
+
+def teacher_path(name: str, data_dir: Path, teachers: str = "merl") -> Path:
+    """``data_dir/nbrdf/<teachers>/NAME.h5``; a ValueError naming the set when it is missing."""
+    path = data_dir / "nbrdf" / teachers / f"{name}.h5"
+    if not path.is_file():
+        raise ValueError(f"no released {teachers} network named {name!r} ({path} is missing)")
+    return path
+
+
+def tabulate(names, data_dir: Path, folder: Path, teachers: str = "merl") -> Iterator[Path]:
+    """Write ``folder/NAME.binary`` from each released NBRDF of the set ``teachers``, one at a
+    time (35 MB each)."""
     from training.formats import keras_h5, merl
 
     for name in names:
-        teacher = keras_h5.read(data_dir / "nbrdf" / "merl" / f"{name}.h5")
+        teacher = keras_h5.read(teacher_path(name, data_dir, teachers))
         path = folder / f"{name}.binary"
         merl.MerlTable.tabulate(teacher.fr, name=name).write(path)
         yield path
 
 
-def _proxy_doc(rows: dict, cfg: FitConfig, seeds: list[int], proto) -> dict:
+def _proxy_doc(rows: dict, cfg: FitConfig, seeds: list[int], proto, teachers: str) -> dict:
     return {
         "command": "nbrdf bench-fit merl",
+        "teachers": teachers,
         "materials": rows,
         "recipe": cfg.to_dict(),
         "seeds": seeds,
@@ -64,10 +91,12 @@ def _proxy_doc(rows: dict, cfg: FitConfig, seeds: list[int], proto) -> dict:
     }
 
 
-def resumed_rows(out: Path, cfg: FitConfig, seeds: list[int], proto) -> dict:
-    """The rows already in ``out`` when it was written with the same recipe, seeds and protocol
-    (``--resume``); an empty dict when ``out`` does not exist. A file made with other settings
-    is refused rather than mixed in."""
+def resumed_rows(
+    out: Path, cfg: FitConfig, seeds: list[int], proto, teachers: str = "merl"
+) -> dict:
+    """The rows already in ``out`` when it was written with the same teachers, recipe, seeds and
+    protocol (``--resume``); an empty dict when ``out`` does not exist. A file made with other
+    settings is refused rather than mixed in (files from before ``teachers`` existed are MERL)."""
     if not out.exists():
         return {}
     try:
@@ -76,8 +105,9 @@ def resumed_rows(out: Path, cfg: FitConfig, seeds: list[int], proto) -> dict:
     except (json.JSONDecodeError, KeyError, TypeError) as exc:
         raise ValueError(f"--resume: {out} is not a bench-fit merl result ({exc})") from None
     probe = {"x": {"ssim": 1.0, "ssim_min": 1.0}}
-    fresh = json.loads(json.dumps(_proxy_doc(probe, cfg, seeds, proto)))
-    for key in ("recipe", "seeds", "protocol", "tabulation"):
+    fresh = json.loads(json.dumps(_proxy_doc(probe, cfg, seeds, proto, teachers)))
+    old.setdefault("teachers", "merl")
+    for key in ("teachers", "recipe", "seeds", "protocol", "tabulation"):
         if old.get(key) != fresh[key]:
             raise ValueError(
                 f"--resume: {out} was made with a different {key}; "
@@ -114,7 +144,8 @@ def chart(doc: dict, path: Path) -> None:
     ax.set_xticklabels([n for n, _ in rows], rotation=90, fontsize=6 if len(rows) > 20 else 8)
     s = doc["summary"]
     ax.set_title(
-        f"MERL proxy (refit from the tabulated teacher): {s['n_at_least_0.995_every_seed']} of "
+        f"MERL proxy, {doc.get('teachers', 'merl')} teachers (refit from the tabulated teacher): "
+        f"{s['n_at_least_0.995_every_seed']} of "
         f"{s['n']}\nat SSIM >= 0.995 on every one of {len(doc['seeds'])} seed(s); bar: spread",
         fontsize=9,
     )
@@ -132,11 +163,12 @@ def run_proxy(
     cfg: FitConfig,
     seeds: Sequence[int] = (0,),
     resume: bool = False,
+    teachers: str = "merl",
 ) -> dict:
-    """Tabulate, refit (once per seed in ``seeds``) and score each material; rows carry the
-    first seed's scores plus ``ssim_by_seed`` (the refit is not equally stable everywhere).
-    ``out`` is rewritten after every material; with ``resume`` the materials already in it
-    (same recipe, seeds and protocol) are kept and skipped."""
+    """Tabulate, refit (once per seed in ``seeds``) and score each material of the released set
+    ``teachers``; rows carry the first seed's scores plus ``ssim_by_seed`` (the refit is not
+    equally stable everywhere). ``out`` is rewritten after every material; with ``resume`` the
+    materials already in it (same teachers, recipe, seeds and protocol) are kept and skipped."""
     import torch
 
     from training.evaluate import evaluate, render_views
@@ -145,13 +177,15 @@ def run_proxy(
 
     torch.set_num_threads(cfg.threads)
     seeds = list(seeds) or [cfg.seed]
-    rows = resumed_rows(out, cfg, seeds, proto) if resume else {}
+    for name in names:  # every name checked before the first fit
+        teacher_path(name, data_dir, teachers)
+    rows = resumed_rows(out, cfg, seeds, proto, teachers) if resume else {}
     todo = [n for n in names if n not in rows]
     if rows:
         print(f"resuming {out}: {len(rows)} done, {len(todo)} to go", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        for name, path in zip(todo, tabulate(todo, data_dir, Path(tmp))):
-            teacher = keras_h5.read(data_dir / "nbrdf" / "merl" / f"{name}.h5")
+        for name, path in zip(todo, tabulate(todo, data_dir, Path(tmp), teachers)):
+            teacher = keras_h5.read(teacher_path(name, data_dir, teachers))
             ref_views = render_views(teacher, proto)
             by_seed = {}
             for seed in seeds:
@@ -184,11 +218,11 @@ def run_proxy(
                 "ssim_min": float(min(ssims)),
                 "ssim_median": float(np.median(ssims)),
             }
-            doc = _proxy_doc(rows, cfg, seeds, proto)
+            doc = _proxy_doc(rows, cfg, seeds, proto, teachers)
             out.parent.mkdir(parents=True, exist_ok=True)
             out.write_text(json.dumps(doc, indent=1))
             chart(doc, out.with_suffix(".png"))
-    return _proxy_doc(rows, cfg, seeds, proto)
+    return _proxy_doc(rows, cfg, seeds, proto, teachers)
 
 
 def run_batch(names, data_dir: Path, out: Path, epochs: int, cfg: FitConfig) -> dict:

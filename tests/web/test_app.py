@@ -22,8 +22,9 @@ def rendered(page, selector: str, key_prefix: str, baked: bool = False) -> None:
     try:
         page.wait_for_function(f"{cond}(document.querySelector({selector!r}))")
     except PlaywrightTimeout:
-        # an intermittent 60 s hang of the slider tests (cause not found yet): say what the
-        # page was doing, so that the next failure can be read
+        # say what the page was doing, so that a failure can be read (this state showed the
+        # cause of the slider tests' old intermittent hang: data-preview newer than
+        # data-rendered, see test_bake_due_before_the_preview_frame_...)
         state = page.evaluate(
             "(sel) => { const c = document.querySelector(sel); const i = window.nbrdf?.interp;"
             " return { dataset: c ? {...c.dataset} : null, visibility: document.visibilityState,"
@@ -212,6 +213,21 @@ def test_slider_positions_are_decoded_ahead(open_page, server):
     for (w, b), layer in zip(shown, one["layers"], strict=True):
         assert np.allclose(np.ravel(w), np.ravel(layer["weight"]), rtol=1e-5, atol=1e-6)
         assert np.allclose(b, layer["bias"], rtol=1e-5, atol=1e-6)
+
+
+def test_bake_due_before_the_preview_frame_still_ends_at_full_resolution(open_page, server):
+    """A loaded machine can run the bake timer before the preview's animation frame: the bake
+    must still end on a full-resolution baked draw, not on the preview (the intermittent hang
+    of the slider tests)."""
+    p = _latent_pair_loaded(open_page, server)
+    p.page.evaluate(
+        "() => { const v = window.nbrdf.interp.latentView;"
+        " v.setMaterial(v.renderer.material, 'bake-race', { preview: true });"
+        " clearTimeout(v.bakeTimer); v._bake(); }"  # the timer fires first, as under load
+    )
+    rendered(p.page, "#interp-latent", "bake-race", baked=True)
+    size = p.page.evaluate("document.querySelector('#interp-latent').width")
+    assert size == p.page.evaluate("window.nbrdf.interp.latentView.targetSize")
 
 
 def test_deep_links(open_page):

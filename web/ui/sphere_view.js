@@ -82,6 +82,10 @@ export class SphereView {
   }
 
   _bake() {
+    // still for BAKE_DELAY_MS: a preview whose animation frame has not run yet (a loaded
+    // machine can run this timer first) is dropped, else that frame would draw the preview
+    // last and nothing would redraw at full resolution
+    this.previewPending = false;
     this._fullSize();
     if (this.renderer.variant !== "auto" || !this.renderer.material) {
       this.schedule();

@@ -14,9 +14,10 @@ INITS = ("torch", "glorot")
 class FitConfig:
     sampling: str = "rusinkiewicz"
     """'rusinkiewicz' (uniform Rusinkiewicz angles, the paper's adaptive sampling; the default:
-    with the straight-through gradient it has the best mean SSIM, MAE, environment-lit SSIM and
-    Eq. 1 loss in benchmarks/results/fit_accuracy.json), 'hemisphere' (wi, wo uniform in solid
-    angle: slightly better directionally lit SSIM, much worse under the environment) or
+    it has the best MAE, environment-lit SSIM and Eq. 1 loss in
+    benchmarks/results/fit_accuracy.json; on 12-15 also the best mean SSIM, which hemisphere
+    sampling has in the 12-19 rerun, 0.9889 vs 0.9826: docs/benchmarks.md), 'hemisphere' (wi, wo
+    uniform in solid angle: better directionally lit SSIM, much worse under the environment) or
     'mixed' (half of each)"""
     haze_eps: float | None = 1e-3
     """None: the loss is the paper's Eq. 1 alone. A value eps adds the "haze term"
@@ -47,8 +48,9 @@ class FitConfig:
     pairs of f_true cos theta_i (mean of RGB) is below this, the fit uses ``dim_lr`` instead of
     ``lr``. Dark materials (MERL's near-mirrors, dark metals and metallic paints: the 18 MERL
     medians below 2e-3 lie in 3e-5 to 1.8e-3, the next is 2.5e-3; RGL's measurements 2.8e-3 and
-    up) lost their dim diffuse haze at the high peak rate (docs/benchmarks.md, MERL proxy; the
-    value was chosen on those MERL refits). None: off (the paper recipe)"""
+    up on Rusinkiewicz pairs, two car paints below it on hemisphere pairs) lost their dim diffuse
+    haze at the high peak rate (docs/benchmarks.md, MERL proxy; the value was chosen on those
+    MERL refits). None: off (the paper recipe)"""
     dim_lr: float = 5e-3
     """the peak learning rate of dim materials (see ``dim_threshold``)"""
     dim_revive_until: float | None = 0.8

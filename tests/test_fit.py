@@ -24,6 +24,8 @@ SMALL = dict(
     patience=None,
     init="torch",  # the small fits' recipe, fixed here (the defaults are for 8e5 pairs)
     adam_beta2=0.999,
+    haze_eps=1e-3,
+    revive_until=None,
     progress=False,
 )
 
@@ -149,15 +151,22 @@ def test_anisotropic_fit_recovers_aniso_ggx_where_isotropic_cannot():
     assert base["ssim"] < got["ssim"] - 0.05 and base["log_l1"] > 2 * got["log_l1"], base
 
 
-def test_fit_batch_equals_separate_fits():
+@pytest.mark.parametrize("revive_until", [None, 1.0])
+def test_fit_batch_equals_separate_fits(revive_until):
+    """A stacked fit equals separate fits, with dead-unit revival too (each material draws its
+    revived units from its own generator)."""
     from training.fit.run import sets_for
     from training.fit.train import fit_sets
 
-    cfg = FitConfig(**{**SMALL, "samples": 6_000, "holdout": 1_000, "max_epochs": 3})
+    small = {**SMALL, "samples": 6_000, "holdout": 1_000, "max_epochs": 3}
+    cfg = FitConfig(**{**small, "revive_until": revive_until})
     brdfs = [GGX(alpha=0.1, kd=0.2, ks=0.5), Lambert(albedo=0.4)]
     sets = [sets_for(b, cfg) for b in brdfs]
     one = [fit_sets([t], [h], cfg) for t, h in sets]
     batch = fit_sets([t for t, _ in sets], [h for _, h in sets], cfg)
+    assert batch.revived == [r.revived[0] for r in one]
+    if revive_until is not None:
+        assert all(batch.revived), batch.revived  # the case tests revival only if it happens
     for j, r in enumerate(one):
         torch.testing.assert_close(batch.flat[j], r.flat[0], rtol=1e-4, atol=1e-5)
         assert abs(batch.heldout_eq1[j] - r.heldout_eq1[0]) < 1e-5

@@ -26,13 +26,15 @@ def revive_dead_units(
     opt: torch.optim.Optimizer,
     hidden: Sequence[int],
     x: Tensor,
-    gen: torch.Generator,
+    gen: torch.Generator | Sequence[torch.Generator],
     dead_share: float | None = None,
 ) -> list[int]:
     """Revive the hidden units of each of the K networks that are inactive on all of ``x``.
 
     flat: (K, P) parameter of ``opt`` (modified in place); x: (K, M, 6 or 7) probe inputs;
-    gen: CPU generator of the new weights. With ``dead_share``, a layer under which more than
+    gen: CPU generator of the new weights, or one per network (K of them: then network k's
+    draws do not depend on the other networks, and a stacked fit revives as K separate fits
+    would). With ``dead_share``, a layer under which more than
     that share of the probe inputs finds every unit off (a dead region: the output is constant
     there and no weight gets a gradient from it) also has its least used unit (mean activation
     times the norm of its outgoing weights) re-drawn, with its bias set on those inputs so that
@@ -41,8 +43,12 @@ def revive_dead_units(
     # ``unflatten`` slices, so these are views: writing them writes ``flat`` and Adam's moments
     layers = unflatten(flat.data, hidden)
     moments = [unflatten(state[m], hidden) for m in ("exp_avg", "exp_avg_sq") if m in state]
-    revived = [0] * flat.shape[0]
-    for k in range(flat.shape[0]):
+    n_nets = flat.shape[0]
+    gens = [gen] * n_nets if isinstance(gen, torch.Generator) else list(gen)
+    if len(gens) != n_nets:
+        raise ValueError(f"{len(gens)} generators for {n_nets} networks")
+    revived = [0] * n_nets
+    for k in range(n_nets):
         h = x[k]
         for j in range(len(layers) - 1):
             w, b = layers[j]
@@ -60,7 +66,7 @@ def revive_dead_units(
                     targets.append((int(use.argmin()), off))
             for u, rows in targets:
                 a = math.sqrt(6.0 / (i + o))
-                row = ((torch.rand(i, generator=gen) * 2 - 1) * a).to(flat)
+                row = ((torch.rand(i, generator=gens[k]) * 2 - 1) * a).to(flat)
                 z = h @ row
                 bias = -torch.quantile((z if rows is None else z[rows]).float(), 0.5).to(flat)
                 w[k, u], b[k, u], w_next[k, :, u] = row, bias, 0.0

@@ -186,7 +186,8 @@ def fit_sets(
     steps = math.ceil(n / bs)
     sched = _scheduler(opt, cfg, steps)
     gen = torch.Generator().manual_seed(cfg.seed + 7)
-    revive_gen = torch.Generator().manual_seed(cfg.seed + 11)
+    # one revival generator per material, so that a stacked fit revives as separate fits do
+    revive_gens = [torch.Generator().manual_seed(cfg.seed + 11) for _ in range(k)]
     revived = [0] * k
     best, best_eq1 = _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg)
     best_flat, best_epoch = flat.detach().clone(), [0] * k
@@ -221,7 +222,7 @@ def fit_sets(
         now = [0] * k
         if cfg.revive_until is not None and epoch <= cfg.revive_until * cfg.max_epochs:
             now = revive_dead_units(
-                flat, opt, hidden, hx[:, : cfg.revive_probe], revive_gen, cfg.revive_dead_share
+                flat, opt, hidden, hx[:, : cfg.revive_probe], revive_gens, cfg.revive_dead_share
             )
             revived = [a + b for a, b in zip(revived, now)]
         held, held_eq1 = (v.cpu() for v in _heldout(flat.detach(), hidden, hx, hc, ht, hh, cfg))

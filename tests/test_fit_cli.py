@@ -223,50 +223,56 @@ def test_fit_batch_writes_each_material(tmp_path):
 
 
 def test_dim_material_rule(tmp_path):
-    """A material whose median f cos theta_i is below --dim-threshold trains at --dim-lr; an
-    explicit --lr, --dim-threshold none and --recipe paper turn the rule off."""
+    """By default every material gets revival through 0.8 and haze eps 1e-4, and a material whose
+    median f cos theta_i is below --dim-threshold (2e-3) trains at --dim-lr (5e-3) instead of
+    the peak lr 1e-2; an explicit --lr, --dim-threshold none and --recipe paper turn it off."""
     dark, bright = "lambert:albedo=0.002", "lambert:albedo=0.5"  # medians 4e-4 and 0.1
 
     def report(source, *extra):
-        rc, _ = _fit(tmp_path, source, *extra, name="r.nbrdf.json")
+        rc = main(["fit", source, "-o", str(tmp_path / "r.nbrdf.json"), *TINY, *extra])
         assert rc == 0
         return json.loads((tmp_path / "r.fit.json").read_text())
 
-    rep = report(dark)
-    assert rep["dim_rule"]["dim"] and 3e-4 < rep["dim_rule"]["median_f_cos"] < 5e-4
-    assert rep["options"]["lr"] == rep["dim_rule"]["lr"] == 5e-3
-    rep = report(bright)
-    assert not rep["dim_rule"]["dim"] and rep["options"]["lr"] == 2e-2
-    assert report(dark, "--dim-lr", "1e-3")["options"]["lr"] == 1e-3
+    for source, dim, lr in ((dark, True, 5e-3), (bright, False, 1e-2)):
+        rep = report(source)
+        assert rep["dim_rule"]["dim"] is dim and rep["dim_rule"]["threshold"] == 2e-3
+        assert (rep["options"]["lr"], rep["options"]["revive_until"]) == (lr, 0.8)
+        assert rep["options"]["haze_eps"] == 1e-4 and "log(0.0001 + f_true" in rep["loss"]
+        assert "revived_units" in rep
+    assert 3e-4 < report(dark)["dim_rule"]["median_f_cos"] < 5e-4
+    rule = ("--dim-threshold", "1e-3", "--dim-lr", "1e-3", "--dim-haze-eps", "3e-4")
+    rep = report(dark, *rule)
+    assert rep["dim_rule"]["dim"] and rep["options"]["lr"] == rep["dim_rule"]["lr"] == 1e-3
+    assert rep["options"]["haze_eps"] == rep["dim_rule"]["haze_eps"] == 3e-4
+    rep = report(bright, *rule)
+    assert not rep["dim_rule"]["dim"] and rep["options"]["lr"] == 1e-2
+    assert rep["options"]["haze_eps"] == 1e-4
     assert report(bright, "--dim-threshold", "0.5")["options"]["lr"] == 5e-3
-    for extra in (("--lr", "0.01"), ("--dim-threshold", "none")):
+    for extra in (("--lr", "0.02"), ("--dim-threshold", "none")):
         rep = report(dark, *extra)
         assert not rep["dim_rule"]["dim"] and rep["dim_rule"]["threshold"] is None
-        assert rep["options"]["lr"] == (0.01 if "--lr" in extra else 2e-2)
-    assert report(dark, "--recipe", "paper")["options"]["lr"] == 5e-4
-    # dead-unit revival: on for dim materials only, --revive sets it for all or turns it off
-    assert report(dark)["options"]["revive_until"] == 0.8
-    assert report(bright)["options"]["revive_until"] is None
+        assert rep["options"]["lr"] == (0.02 if "--lr" in extra else 1e-2)
+    assert report(dark, "--lr", "0.02", *rule)["options"]["lr"] == 1e-3  # explicit rule wins
+    paper = report(dark, "--recipe", "paper")["options"]
+    assert (paper["lr"], paper["revive_until"], paper["haze_eps"]) == (5e-4, None, None)
+    # revival: --revive sets it for all or turns it off
     assert report(bright, "--revive", "0.5")["options"]["revive_until"] == 0.5
     assert report(dark, "--revive", "none")["options"]["revive_until"] is None
-    assert report(dark, "--recipe", "paper")["options"]["revive_until"] is None
-    assert "revived_units" in report(dark)
-    # haze eps: dim materials use --dim-haze-eps; an explicit --haze-eps holds for all
-    rep = report(dark)
-    assert rep["options"]["haze_eps"] == rep["dim_rule"]["haze_eps"] == 1e-4
-    assert "log(0.0001 + f_true" in rep["loss"]
-    assert report(bright)["options"]["haze_eps"] == 1e-3
+    # haze eps: an explicit --haze-eps holds for all
     assert report(dark, "--haze-eps", "0.01")["options"]["haze_eps"] == 0.01
-    assert report(dark, "--dim-haze-eps", "none")["options"]["haze_eps"] == 1e-3
-    assert report(dark, "--dim-haze-eps", "3e-4")["options"]["haze_eps"] == 3e-4
     assert report(dark, "--haze-eps", "none")["options"]["haze_eps"] is None
-    assert report(dark, "--recipe", "paper")["options"]["haze_eps"] is None
     # fit-batch: the dim material forms its own stacked fit at its own rate
-    out = tmp_path / "batch"
-    assert main(["fit-batch", dark, bright, "lambert:albedo=0.3", "-o", str(out), *TINY]) == 0
-    reps = {p.name: json.loads(p.read_text()) for p in out.glob("*.fit.json")}
-    lrs = sorted((r["options"]["lr"], r["batch_size_k"]) for r in reps.values())
-    assert lrs == [(5e-3, 1), (2e-2, 2), (2e-2, 2)]
+    sources = [dark, bright, "lambert:albedo=0.3"]
+    cases = (
+        ((), [(5e-3, 1), (1e-2, 2), (1e-2, 2)]),
+        (("--dim-threshold", "none"), [(1e-2, 3)] * 3),
+        (rule, [(1e-3, 1), (1e-2, 2), (1e-2, 2)]),
+    )
+    for i, (extra, want) in enumerate(cases):
+        out = tmp_path / f"batch{i}"
+        assert main(["fit-batch", *sources, "-o", str(out), *TINY, *extra]) == 0
+        reps = [json.loads(p.read_text()) for p in out.glob("*.fit.json")]
+        assert sorted((r["options"]["lr"], r["batch_size_k"]) for r in reps) == want
 
 
 def test_bad_dim_threshold(tmp_path, capsys):

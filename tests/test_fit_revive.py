@@ -66,20 +66,27 @@ def test_revived_unit_is_active_on_about_half_of_the_probe():
 
 
 def test_dim_rule_turns_revival_on_for_dim_materials_only():
+    import dataclasses
+
     from training.analytic import parse_spec
     from training.fit.config import FitConfig
     from training.fit.dataset import build_training_set
     from training.fit.run import dim_rule
 
-    cfg = FitConfig()
+    cfg = FitConfig(lr=2e-2, revive_until=None, dim_threshold=2e-3)  # the rule of 12-18
     dim = build_training_set(parse_spec("lambert:albedo=0.002"), 2000, seed=0)
     bright = build_training_set(parse_spec("lambert:albedo=0.5"), 2000, seed=0)
     used, info = dim_rule(cfg, dim)
     assert info["dim"] and used.lr == cfg.dim_lr and used.revive_until == cfg.dim_revive_until
     used, info = dim_rule(cfg, bright)
     assert not info["dim"] and used.lr == cfg.lr and used.revive_until is None
-    used, _ = dim_rule(FitConfig(dim_revive_until=None), dim)
+    used, _ = dim_rule(FitConfig(**{**cfg.to_dict(), "dim_revive_until": None}), dim)
     assert used.revive_until is None
+    used, info = dim_rule(FitConfig(), dim)  # today's default: only the lr differs
+    assert info["dim"] and info["median_f_cos"] < 1e-3
+    assert used == dataclasses.replace(FitConfig(), lr=FitConfig().dim_lr)
+    used, info = dim_rule(FitConfig(), bright)
+    assert not info["dim"] and used == FitConfig()
 
 
 def test_fit_with_revival_brings_back_units_killed_in_the_init():

@@ -63,9 +63,9 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--dim-threshold",
         default=None,
-        help=f"dim-material rule: a material whose median f_true cos theta_i is below this "
-        f"trains at --dim-lr (default {d.dim_threshold}; 'none': off, as with --recipe paper "
-        "or an explicit --lr)",
+        help="dim-material rule: a material whose median f_true cos theta_i is below this "
+        f"trains at --dim-lr, with --dim-haze-eps and revival through {d.dim_revive_until} "
+        f"(default {d.dim_threshold}; 'none': off, as with --recipe paper or an explicit --lr)",
     )
     p.add_argument(
         "--dim-lr", type=float, default=d.dim_lr, help=f"peak lr of dim materials ({d.dim_lr})"
@@ -73,15 +73,14 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--dim-haze-eps",
         default=None,
-        help=f"haze eps of dim materials (default {d.dim_haze_eps}; 'none': --haze-eps for "
-        "all, as with an explicit --haze-eps)",
+        help=f"haze eps of dim materials under --dim-threshold (default {d.dim_haze_eps}; "
+        "'none': --haze-eps for all, as with an explicit --haze-eps)",
     )
     p.add_argument(
         "--revive",
         default=None,
         help="revive dead hidden units and dead regions after each epoch within this fraction "
-        f"of the epochs, for every material (default: dim materials only, through "
-        f"{d.dim_revive_until}); 'none': off for all",
+        f"of the epochs (default {d.revive_until}; paper recipe none); 'none': off",
     )
     p.add_argument(
         "--samples",
@@ -433,8 +432,12 @@ def cmd_bench(args) -> int:
                 names = bench_merl.teacher_names(data_dir, args.teachers)
             overrides = recipe_overrides(args.set)
             cfg = FitConfig(**{"progress": False, "threads": args.threads, **overrides}).validate()
+            import shlex
+            import sys
+
+            command = "nbrdf " + " ".join(shlex.quote(a) for a in sys.argv[1:])
             bench_merl.run_proxy(
-                names, data_dir, out, proto, cfg, args.seeds, args.resume, args.teachers
+                names, data_dir, out, proto, cfg, args.seeds, args.resume, args.teachers, command
             )
         else:
             bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))

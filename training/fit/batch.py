@@ -3,8 +3,8 @@ layout, (K, P) weights), for throughput. Every material gets its own training an
 sets (same seeds, so the same directions) and its own early-stopping state; the loop stops
 when all have stopped. Results equal K separate fits up to float rounding, except that all
 materials see the same batch order and run until the last one stops (keeping each one's best).
-Dim materials (``training.fit.run.dim_rule``) train at their own learning rate, with dead-unit
-revival, so they form a second stacked fit.
+Dim materials (``training.fit.run.dim_rule``) train at their own learning rate, so they form a
+second stacked fit.
 """
 
 from __future__ import annotations

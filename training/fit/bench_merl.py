@@ -70,9 +70,16 @@ def tabulate(names, data_dir: Path, folder: Path, teachers: str = "merl") -> Ite
         yield path
 
 
-def _proxy_doc(rows: dict, cfg: FitConfig, seeds: list[int], proto, teachers: str) -> dict:
+def _proxy_doc(
+    rows: dict,
+    cfg: FitConfig,
+    seeds: list[int],
+    proto,
+    teachers: str,
+    command: str = "nbrdf bench-fit merl",
+) -> dict:
     return {
-        "command": "nbrdf bench-fit merl",
+        "command": command,
         "teachers": teachers,
         "materials": rows,
         "recipe": cfg.to_dict(),
@@ -164,11 +171,13 @@ def run_proxy(
     seeds: Sequence[int] = (0,),
     resume: bool = False,
     teachers: str = "merl",
+    command: str = "nbrdf bench-fit merl",
 ) -> dict:
     """Tabulate, refit (once per seed in ``seeds``) and score each material of the released set
     ``teachers``; rows carry the first seed's scores plus ``ssim_by_seed`` (the refit is not
     equally stable everywhere). ``out`` is rewritten after every material; with ``resume`` the
-    materials already in it (same teachers, recipe, seeds and protocol) are kept and skipped."""
+    materials already in it (same teachers, recipe, seeds and protocol) are kept and skipped.
+    ``command`` is recorded in ``out`` (the command line that made it)."""
     import torch
 
     from training.evaluate import evaluate, render_views
@@ -218,11 +227,11 @@ def run_proxy(
                 "ssim_min": float(min(ssims)),
                 "ssim_median": float(np.median(ssims)),
             }
-            doc = _proxy_doc(rows, cfg, seeds, proto, teachers)
+            doc = _proxy_doc(rows, cfg, seeds, proto, teachers, command)
             out.parent.mkdir(parents=True, exist_ok=True)
             out.write_text(json.dumps(doc, indent=1))
             chart(doc, out.with_suffix(".png"))
-    return _proxy_doc(rows, cfg, seeds, proto, teachers)
+    return _proxy_doc(rows, cfg, seeds, proto, teachers, command)
 
 
 def run_batch(names, data_dir: Path, out: Path, epochs: int, cfg: FitConfig) -> dict:

@@ -14,15 +14,16 @@ INITS = ("torch", "glorot")
 class FitConfig:
     sampling: str = "rusinkiewicz"
     """'rusinkiewicz' (uniform Rusinkiewicz angles, the paper's adaptive sampling; the default:
-    it has the best MAE, environment-lit SSIM and Eq. 1 loss in
-    benchmarks/results/fit_accuracy.json; on 12-15 also the best mean SSIM, which hemisphere
-    sampling has in the 12-19 rerun, 0.9889 vs 0.9826: docs/benchmarks.md), 'hemisphere' (wi, wo
-    uniform in solid angle: better directionally lit SSIM, much worse under the environment) or
-    'mixed' (half of each)"""
-    haze_eps: float | None = 1e-3
+    it has the best MAE, environment-lit SSIM, Eq. 1 loss and mean SSIM in
+    benchmarks/results/fit_accuracy.json, the last narrowly, 0.9898 vs 0.9891, and on 2 of the 5
+    materials: docs/benchmarks.md), 'hemisphere' (wi, wo uniform in solid angle: better
+    directionally lit SSIM, much worse under the environment) or 'mixed' (half of each)"""
+    haze_eps: float | None = 1e-4
     """None: the loss is the paper's Eq. 1 alone. A value eps adds the "haze term"
     haze_weight * mean |log(eps + f_true cos) - log(eps + f_pred cos)|, which weighs relative
-    errors of dim values (the diffuse haze that decides SSIM after gamma 2.2) more"""
+    errors of dim values (the diffuse haze that decides SSIM after gamma 2.2) more. 1e-4 since
+    2026-12-21 (was 1e-3, and 1e-4 for dim materials only): SSIM is lost on values below 1e-4,
+    largely where the reference is exactly 0 (MERL proxy, docs/benchmarks.md)"""
     haze_weight: float = 2.0
     """weight of the haze term"""
     haze_start: float = 0.3
@@ -41,27 +42,29 @@ class FitConfig:
     batch_size: int = 8192
     """pairs per optimiser step (a step of 8192 pairs costs about 4 times one of 512 here:
     docs/benchmarks.md, Fitting speed)"""
-    lr: float = 2e-2
-    """Adam learning rate (the peak rate for 'onecycle')"""
+    lr: float = 1e-2
+    """Adam learning rate (the peak rate for 'onecycle'). 1e-2 since 2026-12-21 (was 2e-2 with
+    eps 1e-3 and no revival): with revival and eps 1e-4, 1e-2 beat 5e-3 on the RGL measurements
+    (9 of 10 fits, seeds 0 and 1) and 2e-2 on all 5 (docs/benchmarks.md, "One recipe for all")"""
     dim_threshold: float | None = 2e-3
     """the dim-material rule of ``nbrdf fit`` / ``fit-batch``: when the median over the training
-    pairs of f_true cos theta_i (mean of RGB) is below this, the fit uses ``dim_lr`` instead of
-    ``lr``. Dark materials (MERL's near-mirrors, dark metals and metallic paints: the 18 MERL
+    pairs of f_true cos theta_i (mean of RGB) is below this, the fit uses ``dim_lr``,
+    ``dim_revive_until`` and ``dim_haze_eps`` instead of ``lr``, ``revive_until`` and
+    ``haze_eps``. Dark materials (MERL's near-mirrors, dark metals and metallic paints: the 18 MERL
     medians below 2e-3 lie in 3e-5 to 1.8e-3, the next is 2.5e-3; RGL's measurements 2.8e-3 and
-    up on Rusinkiewicz pairs, two car paints below it on hemisphere pairs) lost their dim diffuse
-    haze at the high peak rate (docs/benchmarks.md, MERL proxy; the value was chosen on those
-    MERL refits). None: off (the paper recipe)"""
+    up on Rusinkiewicz pairs, two car paints below it on hemisphere pairs) lose their dim diffuse
+    haze at the bright materials' peak rate: at lr 1e-2, 6 of the first 8 dim MERL refits
+    scored lower than at 5e-3 (chrome 0.9932 vs 0.9979, color-changing-paint1 0.9873 vs 0.9987).
+    None: off (the paper recipe, or an explicit ``--lr``). The rule of 12-18 (lr 2e-2, eps 1e-3,
+    no revival above the threshold) is ``lr=2e-2, haze_eps=1e-3, revive_until=None``"""
     dim_lr: float = 5e-3
     """the peak learning rate of dim materials (see ``dim_threshold``)"""
     dim_revive_until: float | None = 0.8
-    """dim materials also revive dead units and dead regions (``revive_until`` = this): their
-    fits lost up to 13 of the 21 second-layer units, or every unit over the haze region, which
-    then stayed a constant (black-obsidian, docs/benchmarks.md, MERL proxy). None: no revival"""
+    """dim materials' ``revive_until`` (see ``dim_threshold``; today the same as
+    ``revive_until``). None: keep ``revive_until``"""
     dim_haze_eps: float | None = 1e-4
-    """dim materials (see ``dim_threshold``) also use this ``haze_eps`` when the haze term is
-    on: their SSIM is lost on values below 1e-4, largely where the reference is exactly 0, which
-    eps 1e-3 weighs little (MERL proxy, 18 dim materials, seeds 0 and 1: docs/benchmarks.md).
-    None: keep ``haze_eps``"""
+    """dim materials' ``haze_eps`` when the haze term is on (see ``dim_threshold``; today the
+    same as ``haze_eps``). None: keep ``haze_eps``"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
     large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
@@ -87,10 +90,12 @@ class FitConfig:
     pair (dead at init or during training: zero gradient, stuck at f = 0) still learns. Small
     networks need it: with seed 0 and the 'torch' init, the (w, w) networks of widths 4 to 16
     start with an output channel dead on > 99 % of pairs"""
-    revive_until: float | None = None
+    revive_until: float | None = 0.8
     """revive dead hidden units (``training.fit.revive``) after every epoch that ends within
     this fraction of max_epochs (None: never); a unit is dead when it is zero on all of the
-    first ``revive_probe`` held-out inputs"""
+    first ``revive_probe`` held-out inputs. 0.8 since 2026-12-21 (was: dim materials only):
+    dark materials' fits lost up to 13 of the 21 second-layer units, or every unit over the
+    haze region, which then stayed a constant (black-obsidian, docs/benchmarks.md, MERL proxy)"""
     revive_dead_share: float | None = 0.01
     """with revival on, also re-draw one unit of a layer under which more than this share of
     the probe inputs finds every unit off (``training.fit.revive``; None: only dead units)"""
@@ -170,6 +175,7 @@ PAPER_RECIPE = dict(
     patience=None,
     init="glorot",
     straight_through=False,
+    revive_until=None,
     dim_threshold=None,
 )
 """Sztrajman et al. 2021: Rusinkiewicz sampling, Eq. 1, Adam, lr 5e-4, batch 512, 100 epochs,

@@ -82,8 +82,12 @@ class TableConfig:
             lr=self.lr,
             schedule="onecycle",
             patience=None,
-            init="torch",  # the reduced recipe as the committed tables were made (the
-            adam_beta2=0.999,  # defaults of nbrdf fit changed since, see docs/benchmarks.md)
+            # the reduced recipe as the committed tables were made (the defaults of nbrdf fit
+            # changed since, see docs/benchmarks.md)
+            init="torch",
+            adam_beta2=0.999,
+            haze_eps=1e-3,
+            revive_until=None,
             seed=self.seed,
             progress=True,
             threads=self.threads,

@@ -229,7 +229,7 @@ def test_dim_material_rule(tmp_path):
     dark, bright = "lambert:albedo=0.002", "lambert:albedo=0.5"  # medians 4e-4 and 0.1
 
     def report(source, *extra):
-        rc = main(["fit", source, "-o", str(tmp_path / "r.nbrdf.json"), *TINY, *extra])
+        rc, _ = _fit(tmp_path, source, *extra, name="r.nbrdf.json")
         assert rc == 0
         return json.loads((tmp_path / "r.fit.json").read_text())
 

@@ -5,16 +5,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
-import sys
 from pathlib import Path
+
+from training.commands import command_line
 
 RESULTS = Path("benchmarks/results")
 DEFAULT_RUN = Path("runs/autoencoder")
-
-
-def _command_line() -> str:
-    return "nbrdf " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
 def _widths(text: str) -> tuple[int, ...]:
@@ -165,7 +161,7 @@ def _train(args) -> dict:
     data = load_data(args.data_dir)
     t0 = time.perf_counter()
     report = Trainer(cfg, data, args.out, progress=not args.quiet).run(resume=not args.no_resume)
-    report["command"] = _command_line()
+    report["command"] = command_line()
     report["wall_seconds_this_call"] = round(time.perf_counter() - t0, 1)
     (Path(args.out) / "report.json").write_text(json.dumps(report, indent=1) + "\n")
     f = report["final"]
@@ -189,7 +185,7 @@ def _build(model: Path, bundle_dir: Path | None, args, report: dict | None) -> N
         out,
         args.data_dir,
         seed=args.seed or 0,
-        command=_command_line(),
+        command=command_line(),
         report=report,
         figures_dir=RESULTS,
     )
@@ -250,7 +246,7 @@ def cmd_bench(args) -> int:
         results[f"train_split_{label}"] = {
             k: v for k, v in train_res[label].items() if k != "per_material"
         }
-    results["command"] = _command_line()
+    results["command"] = command_line()
     results["models"] = {k: str(v) for k, v in models.items()}
     args.results.mkdir(parents=True, exist_ok=True)
     reports = {"ae_image_loss": args.train_report}
@@ -320,7 +316,7 @@ def cmd_interp(args) -> int:
         s["latent"]["max_over_mean"] < s["direct"]["max_over_mean"] for s in summary.values()
     )
     out = {
-        "command": _command_line(),
+        "command": command_line(),
         "steps": args.steps,
         "pairs": summary,
         "latent_smoother_pairs": f"{smoother}/{len(summary)}",
@@ -364,7 +360,7 @@ def cmd_stability(args) -> int:
 
     bundle = load_bundle(args.bundle_dir)
     report = {
-        "command": _command_line(),
+        "command": command_line(),
         "ood_mahalanobis": bundle.ood_threshold,
         "extrapolation": extrapolation_probe(
             bundle, list(DEFAULT_PAIRS), np.linspace(-0.5, 1.5, 21)

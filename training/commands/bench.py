@@ -6,10 +6,9 @@ package, since ``training`` never imports moderngl)."""
 from __future__ import annotations
 
 import argparse
-import shlex
-import sys
 from pathlib import Path
 
+from training.commands import command_line
 from training.lod import COSTS_PATH, GL_PATH, RESULTS, TABLE_PATH, WEIGHTS_PATH
 
 REPO = Path(__file__).resolve().parents[2]
@@ -65,10 +64,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.set_defaults(func=cmd_bench)
 
 
-def _command() -> str:
-    return "nbrdf " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-
-
 def cmd_table(args) -> int:
     import dataclasses
     import json
@@ -113,9 +108,9 @@ def cmd_table(args) -> int:
     if args.aniso:
         from training.lod.aniso import build_aniso
 
-        doc = build_aniso([m.name for m in todo], cfg, args.out, args.weights, _command())
+        doc = build_aniso([m.name for m in todo], cfg, args.out, args.weights, command_line())
     else:
-        doc = build(todo, cfg, args.out, args.weights, _command(), args.data_dir)
+        doc = build(todo, cfg, args.out, args.weights, command_line(), args.data_dir)
     print(f"wrote {args.out} ({len(doc['materials'])} materials) and {args.weights}")
     print("timing (s):", doc["runs"][-1]["timing_s"])
     return 0
@@ -135,7 +130,7 @@ def cmd_bench(args) -> int:
     if args.run:
         from training.lod.costs import measure_torch
 
-        measure_torch(costs_path, _command())
+        measure_torch(costs_path, command_line())
     costs = json.loads(costs_path.read_text()) if costs_path.is_file() else None
     gl = json.loads(gl_path.read_text()) if gl_path.is_file() else None
     if gl is None:

@@ -432,12 +432,18 @@ def cmd_bench(args) -> int:
                 names = bench_merl.teacher_names(data_dir, args.teachers)
             overrides = recipe_overrides(args.set)
             cfg = FitConfig(**{"progress": False, "threads": args.threads, **overrides}).validate()
-            import shlex
-            import sys
+            from training.commands import command_line
 
-            command = "nbrdf " + " ".join(shlex.quote(a) for a in sys.argv[1:])
             bench_merl.run_proxy(
-                names, data_dir, out, proto, cfg, args.seeds, args.resume, args.teachers, command
+                names,
+                data_dir,
+                out,
+                proto,
+                cfg,
+                args.seeds,
+                args.resume,
+                args.teachers,
+                command_line(),
             )
         else:
             bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))

@@ -53,8 +53,8 @@ class FitConfig:
     ``haze_eps``. Dark materials (MERL's near-mirrors, dark metals and metallic paints: the 18 MERL
     medians below 2e-3 lie in 3e-5 to 1.8e-3, the next is 2.5e-3; RGL's measurements 2.8e-3 and
     up on Rusinkiewicz pairs, two car paints below it on hemisphere pairs) lose their dim diffuse
-    haze at the bright materials' peak rate: at lr 1e-2, 6 of the first 8 dim MERL refits
-    scored lower than at 5e-3 (chrome 0.9932 vs 0.9979, color-changing-paint1 0.9873 vs 0.9987).
+    haze at the bright materials' peak rate: at lr 1e-2, 16 of the 18 dim MERL refits scored
+    lower than at 5e-3 (chrome 0.9932 vs 0.9979, color-changing-paint1 0.9873 vs 0.9987).
     None: off (the paper recipe, or an explicit ``--lr``). The rule of 12-18 (lr 2e-2, eps 1e-3,
     no revival above the threshold) is ``lr=2e-2, haze_eps=1e-3, revive_until=None``"""
     dim_lr: float = 5e-3

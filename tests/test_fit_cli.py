@@ -224,8 +224,9 @@ def test_fit_batch_writes_each_material(tmp_path):
 
 def test_dim_material_rule(tmp_path):
     """By default every material gets revival through 0.8 and haze eps 1e-4, and a material whose
-    median f cos theta_i is below --dim-threshold (2e-3) trains at --dim-lr (5e-3) instead of
-    the peak lr 1e-2; an explicit --lr, --dim-threshold none and --recipe paper turn it off."""
+    median f cos theta_i is below --dim-threshold (2e-3) trains at --dim-lr (5e-3) and haze
+    weight 2 instead of the peak lr 1e-2 and weight 0.5; an explicit --lr, --dim-threshold none
+    and --recipe paper turn it off."""
     dark, bright = "lambert:albedo=0.002", "lambert:albedo=0.5"  # medians 4e-4 and 0.1
 
     def report(source, *extra):
@@ -233,10 +234,12 @@ def test_dim_material_rule(tmp_path):
         assert rc == 0
         return json.loads((tmp_path / "r.fit.json").read_text())
 
-    for source, dim, lr in ((dark, True, 5e-3), (bright, False, 1e-2)):
+    for source, dim, lr, weight in ((dark, True, 5e-3, 2.0), (bright, False, 1e-2, 0.5)):
         rep = report(source)
         assert rep["dim_rule"]["dim"] is dim and rep["dim_rule"]["threshold"] == 2e-3
         assert (rep["options"]["lr"], rep["options"]["revive_until"]) == (lr, 0.8)
+        assert rep["options"]["haze_weight"] == rep["dim_rule"]["haze_weight"] == weight
+        assert f"+ {weight:g} * mean |log(0.0001" in rep["loss"]
         assert rep["options"]["haze_eps"] == 1e-4 and "log(0.0001 + f_true" in rep["loss"]
         assert "revived_units" in rep
     assert 3e-4 < report(dark)["dim_rule"]["median_f_cos"] < 5e-4
@@ -258,8 +261,12 @@ def test_dim_material_rule(tmp_path):
     # revival: --revive sets it for all or turns it off
     assert report(bright, "--revive", "0.5")["options"]["revive_until"] == 0.5
     assert report(dark, "--revive", "none")["options"]["revive_until"] is None
-    # haze eps: an explicit --haze-eps holds for all
+    # haze eps and weight: an explicit --haze-eps / --haze-weight holds for all
     assert report(dark, "--haze-eps", "0.01")["options"]["haze_eps"] == 0.01
+    assert report(dark, "--haze-weight", "1")["options"]["haze_weight"] == 1.0
+    assert report(dark, "--dim-haze-weight", "none")["options"]["haze_weight"] == 0.5
+    assert report(dark, "--dim-haze-weight", "3")["options"]["haze_weight"] == 3.0
+    assert report(bright, "--dim-haze-weight", "3")["options"]["haze_weight"] == 0.5
     assert report(dark, "--haze-eps", "none")["options"]["haze_eps"] is None
     # fit-batch: the dim material forms its own stacked fit at its own rate
     sources = [dark, bright, "lambert:albedo=0.3"]
@@ -291,6 +298,11 @@ def test_bad_dim_threshold(tmp_path, capsys):
     assert "--dim-haze-eps wants a number or 'none'" in capsys.readouterr().err
     rc, out = _fit(tmp_path, "lambert", "--dim-haze-eps", "5")
     assert rc != 0 and "dim_haze_eps must be in" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--dim-haze-weight", "heavy")
+    assert rc != 0 and not out.exists()
+    assert "--dim-haze-weight wants a number or 'none'" in capsys.readouterr().err
+    rc, out = _fit(tmp_path, "lambert", "--dim-haze-weight", "-1")
+    assert rc != 0 and "dim_haze_weight must be in" in capsys.readouterr().err
 
 
 def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):
@@ -374,3 +386,23 @@ def test_bench_merl_rejects_bad_overrides(tmp_path, capsys, pair, message):
     assert main([*argv, "--set", pair]) != 0
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_bench_accuracy_probe_of_another_recipe(tmp_path, capsys, shared_data):
+    """bench-fit accuracy --set/--seed fits with the changed recipe and records it and the
+    command; without --out it refuses (the default file holds the recommended recipe)."""
+    bsdf = shared_data / "rgl-measured" / "paper_white_rgb.bsdf"
+    out = tmp_path / "probe.json"
+    argv = ["bench-fit", "accuracy", "--materials", str(bsdf), "--methods", "ours"]
+    argv += ["--size", "16", "--seed", "3"]
+    for pair in ("samples=3000", "holdout=500", "max_epochs=2", "haze_weight=0.5"):
+        argv += ["--set", pair]
+    assert main(argv) != 0
+    assert "give --out" in capsys.readouterr().err
+    assert main([*argv, "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["recipe"]["seed"] == 3 and doc["recipe"]["samples"] == 3000
+    assert doc["recipe"]["haze_weight"] == 0.5
+    assert "--set haze_weight=0.5" in doc["command"] and "--seed 3" in doc["command"]
+    row = doc["materials"]["paper_white_rgb"]["methods"]["ours"]
+    assert row["epochs"] == 2 and 0 < row["summary"]["ssim"] <= 1

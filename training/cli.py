@@ -43,8 +43,11 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    from training.commands import set_command_line
     from training.formats import FormatError
     from training.weights import WeightsError
+
+    set_command_line(argv)
 
     try:
         return int(args.func(args) or 0)

@@ -59,12 +59,19 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         help=f"add the haze term w * |log(eps + f_true cos) - log(eps + f_pred cos)| to Eq. 1 "
         f"(default eps {d.haze_eps}); 'none' for the paper's Eq. 1 alone",
     )
-    p.add_argument("--haze-weight", type=float, default=d.haze_weight)
+    p.add_argument(
+        "--haze-weight",
+        type=float,
+        default=None,
+        help=f"weight w of the haze term (default {d.haze_weight}; dim materials "
+        f"--dim-haze-weight); an explicit value holds for every material",
+    )
     p.add_argument(
         "--dim-threshold",
         default=None,
         help="dim-material rule: a material whose median f_true cos theta_i is below this "
-        f"trains at --dim-lr, with --dim-haze-eps and revival through {d.dim_revive_until} "
+        f"trains at --dim-lr, with --dim-haze-eps, --dim-haze-weight and revival through "
+        f"{d.dim_revive_until} "
         f"(default {d.dim_threshold}; 'none': off, as with --recipe paper or an explicit --lr)",
     )
     p.add_argument(
@@ -75,6 +82,12 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help=f"haze eps of dim materials under --dim-threshold (default {d.dim_haze_eps}; "
         "'none': --haze-eps for all, as with an explicit --haze-eps)",
+    )
+    p.add_argument(
+        "--dim-haze-weight",
+        default=None,
+        help=f"haze weight of dim materials under --dim-threshold (default {d.dim_haze_weight}; "
+        "'none': --haze-weight for all, as with an explicit --haze-weight)",
     )
     p.add_argument(
         "--revive",
@@ -189,7 +202,6 @@ def config_from_args(args):
         holdout=min(50_000, max(2_000, samples // 4)),
         hidden=tuple(args.hidden),
         haze_eps=_haze(args.haze_eps),
-        haze_weight=args.haze_weight,
         anisotropic=args.anisotropic,
         seed=args.seed,
         device=args.device,
@@ -207,6 +219,11 @@ def config_from_args(args):
         kw["dim_haze_eps"] = None
     if args.dim_haze_eps is not None:
         kw["dim_haze_eps"] = _number_or_none(args.dim_haze_eps, "--dim-haze-eps")
+    if args.haze_weight is not None:  # an explicit weight holds for every material
+        kw["haze_weight"] = args.haze_weight
+        kw["dim_haze_weight"] = None
+    if args.dim_haze_weight is not None:
+        kw["dim_haze_weight"] = _number_or_none(args.dim_haze_weight, "--dim-haze-weight")
     if args.revive is not None:
         kw["revive_until"] = kw["dim_revive_until"] = _number_or_none(args.revive, "--revive")
     if args.straight_through is not None:
@@ -307,7 +324,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--seed",
         type=int,
         default=0,
-        help="speed: seed of both recipes (pairs, held-out set, init, batch order)",
+        help="speed: seed of both recipes (pairs, held-out set, init, batch order); accuracy: "
+        "seed of the network fits (not 0: give --out)",
     )
     bench.add_argument(
         "--seeds",
@@ -321,8 +339,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="FIELD=VALUE",
-        help="merl: change one field of the recommended recipe (training.fit.config.FitConfig), "
-        "e.g. --set lr=5e-3 --set haze_eps=1e-4; recorded in the JSON's recipe",
+        help="merl, accuracy: change one field of the recommended recipe "
+        "(training.fit.config.FitConfig), e.g. --set lr=5e-3 --set haze_eps=1e-4; recorded in "
+        "the JSON's recipe (accuracy: give --out)",
     )
     bench.add_argument(
         "--resume",
@@ -412,16 +431,21 @@ def cmd_bench(args) -> int:
 
         bench_speed.run(rgl, out, args.paper_epochs, seed=args.seed)
     elif args.which == "accuracy":
+        from training.commands import command_line
         from training.fit import bench_accuracy
 
         methods = args.methods.split(",") if args.methods else bench_accuracy.METHODS_DEFAULT
+        overrides = recipe_overrides(args.set)
+        if (overrides or args.seed != 0) and not args.out:
+            raise ValueError(
+                "bench-fit accuracy with --set or --seed is a probe of another recipe: give "
+                "--out (the default file holds the recommended recipe's rows)"
+            )
+        cfg = FitConfig(
+            **{"progress": False, "threads": args.threads, "seed": args.seed, **overrides}
+        ).validate()
         bench_accuracy.run(
-            [Path(p) for p in rgl],
-            data_dir,
-            out,
-            methods,
-            FitConfig(progress=False, threads=args.threads),
-            proto,
+            [Path(p) for p in rgl], data_dir, out, methods, cfg, proto, command_line()
         )
     elif args.which in ("merl", "batch"):
         from training.fit import bench_merl

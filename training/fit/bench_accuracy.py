@@ -198,7 +198,17 @@ def chart(materials: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def run(bsdfs: list[Path], data_dir: Path, out: Path, methods, cfg: FitConfig, proto) -> dict:
+def run(
+    bsdfs: list[Path],
+    data_dir: Path,
+    out: Path,
+    methods,
+    cfg: FitConfig,
+    proto,
+    command: str | None = None,
+) -> dict:
+    """Fit and score each material, merging into ``out``; ``command`` (the command line) is
+    recorded with the recipe of the network rows."""
     import torch
 
     from training.baselines import BASELINES
@@ -218,6 +228,8 @@ def run(bsdfs: list[Path], data_dir: Path, out: Path, methods, cfg: FitConfig, p
         doc["materials"][name] = fresh
         if "recipe" not in doc or {"ours", "ours-hemisphere"} & set(methods):
             doc["recipe"] = cfg.to_dict()  # the recipe of the network rows, not of baselines
+            if command:
+                doc["command"] = command
         doc["protocol"] = proto.__dict__
         doc.update(summarize(doc["materials"]))
         out.parent.mkdir(parents=True, exist_ok=True)

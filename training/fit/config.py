@@ -24,8 +24,11 @@ class FitConfig:
     errors of dim values (the diffuse haze that decides SSIM after gamma 2.2) more. 1e-4 since
     2026-12-21 (was 1e-3, and 1e-4 for dim materials only): SSIM is lost on values below 1e-4,
     largely where the reference is exactly 0 (MERL proxy, docs/benchmarks.md)"""
-    haze_weight: float = 2.0
-    """weight of the haze term"""
+    haze_weight: float = 0.5
+    """weight of the haze term. 0.5 since 2026-12-22 (was 2.0, chosen with eps 1e-3; with eps
+    1e-4 the term is larger and crowded out the specular lobe: the two car paints' fits lost
+    the environment-lit SSIM to the released fits): docs/benchmarks.md, "Haze weight". Dim
+    materials keep ``dim_haze_weight``"""
     haze_start: float = 0.3
     """the haze term is off for this fraction of max_epochs (Eq. 1 alone first catches the
     specular peak), then ramps up linearly over the next 0.2; held-out always uses full weight"""
@@ -49,14 +52,15 @@ class FitConfig:
     dim_threshold: float | None = 2e-3
     """the dim-material rule of ``nbrdf fit`` / ``fit-batch``: when the median over the training
     pairs of f_true cos theta_i (mean of RGB) is below this, the fit uses ``dim_lr``,
-    ``dim_revive_until`` and ``dim_haze_eps`` instead of ``lr``, ``revive_until`` and
-    ``haze_eps``. Dark materials (MERL's near-mirrors, dark metals and metallic paints: the 18 MERL
-    medians below 2e-3 lie in 3e-5 to 1.8e-3, the next is 2.5e-3; RGL's measurements 2.8e-3 and
-    up on Rusinkiewicz pairs, two car paints below it on hemisphere pairs) lose their dim diffuse
-    haze at the bright materials' peak rate: at lr 1e-2, 16 of the 18 dim MERL refits scored
-    lower than at 5e-3 (chrome 0.9932 vs 0.9979, color-changing-paint1 0.9873 vs 0.9987).
-    None: off (the paper recipe, or an explicit ``--lr``). The rule of 12-18 (lr 2e-2, eps 1e-3,
-    no revival above the threshold) is ``lr=2e-2, haze_eps=1e-3, revive_until=None``"""
+    ``dim_revive_until``, ``dim_haze_eps`` and ``dim_haze_weight`` instead of ``lr``,
+    ``revive_until``, ``haze_eps`` and ``haze_weight``. Dark materials (MERL's near-mirrors, dark
+    metals and metallic paints: the 18 MERL medians below 2e-3 lie in 3e-5 to 1.8e-3, the next is
+    2.5e-3; RGL's measurements 2.8e-3 and up on Rusinkiewicz pairs, two car paints below it on
+    hemisphere pairs) lose their dim diffuse haze at the bright materials' peak rate: at lr 1e-2, 16
+    of the 18 dim MERL refits scored lower than at 5e-3 (chrome 0.9932 vs 0.9979,
+    color-changing-paint1 0.9873 vs 0.9987). None: off (the paper recipe, or an explicit ``--lr``).
+    The rule of 12-18 (lr 2e-2, eps 1e-3, no revival above the threshold) is ``lr=2e-2,
+    haze_eps=1e-3, haze_weight=2, revive_until=None``"""
     dim_lr: float = 5e-3
     """the peak learning rate of dim materials (see ``dim_threshold``)"""
     dim_revive_until: float | None = 0.8
@@ -65,6 +69,10 @@ class FitConfig:
     dim_haze_eps: float | None = 1e-4
     """dim materials' ``haze_eps`` when the haze term is on (see ``dim_threshold``; today the
     same as ``haze_eps``). None: keep ``haze_eps``"""
+    dim_haze_weight: float | None = 2.0
+    """dim materials' ``haze_weight`` (see ``dim_threshold``): their haze is the image, and at
+    0.5 the near-mirrors chrome-steel and black-obsidian scored 0.003 lower in the MERL proxy.
+    None: keep ``haze_weight``"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
     large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
@@ -145,6 +153,10 @@ class FitConfig:
         need(0 < self.adam_beta2 < 1, "adam_beta2 must be in (0, 1)")
         need(self.haze_eps is None or 1e-8 <= self.haze_eps <= 1.0, "haze_eps: [1e-8, 1]")
         need(0 <= self.haze_weight <= 100, "haze_weight must be in [0, 100]")
+        need(
+            self.dim_haze_weight is None or 0 <= self.dim_haze_weight <= 100,
+            "dim_haze_weight must be in [0, 100] or None",
+        )
         need(self.schedule in SCHEDULES, f"schedule must be one of {SCHEDULES}")
         need(self.init in INITS, f"init must be one of {INITS}")
         need(self.patience is None or self.patience >= 1, "patience must be >= 1 or None")

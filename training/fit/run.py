@@ -41,9 +41,10 @@ def sets_for(brdf: Any, cfg: FitConfig, what: str = "source"):
 
 def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
     """The recipe for one material's training set: ``cfg``, or with ``lr = cfg.dim_lr``,
-    dead-unit revival through ``cfg.dim_revive_until`` and ``haze_eps = cfg.dim_haze_eps`` (when
-    the haze term is on) when the median of f_true cos theta_i (mean of RGB, from the stored
-    log(1 + f cos)) is below ``cfg.dim_threshold``; plus the facts for the report."""
+    dead-unit revival through ``cfg.dim_revive_until``, ``haze_eps = cfg.dim_haze_eps`` (when
+    the haze term is on) and ``haze_weight = cfg.dim_haze_weight`` (each unless None) when the
+    median of f_true cos theta_i (mean of RGB, from the stored log(1 + f cos)) is below
+    ``cfg.dim_threshold``; plus the facts for the report."""
     import dataclasses
 
     import torch
@@ -56,7 +57,10 @@ def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
         haze = cfg.haze_eps
         if haze is not None and cfg.dim_haze_eps is not None:
             haze = cfg.dim_haze_eps
-        used = dataclasses.replace(cfg, lr=cfg.dim_lr, revive_until=revive, haze_eps=haze)
+        weight = cfg.haze_weight if cfg.dim_haze_weight is None else cfg.dim_haze_weight
+        used = dataclasses.replace(
+            cfg, lr=cfg.dim_lr, revive_until=revive, haze_eps=haze, haze_weight=weight
+        )
     info = {
         "median_f_cos": median,
         "threshold": cfg.dim_threshold,
@@ -64,6 +68,7 @@ def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
         "lr": used.lr,
         "revive_until": used.revive_until,
         "haze_eps": used.haze_eps,
+        "haze_weight": used.haze_weight,
     }
     return used, info
 

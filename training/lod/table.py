@@ -87,6 +87,7 @@ class TableConfig:
             init="torch",
             adam_beta2=0.999,
             haze_eps=1e-3,
+            haze_weight=2.0,
             revive_until=None,
             seed=self.seed,
             progress=True,

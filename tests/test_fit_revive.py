@@ -82,9 +82,11 @@ def test_dim_rule_turns_revival_on_for_dim_materials_only():
     assert not info["dim"] and used.lr == cfg.lr and used.revive_until is None
     used, _ = dim_rule(FitConfig(**{**cfg.to_dict(), "dim_revive_until": None}), dim)
     assert used.revive_until is None
-    used, info = dim_rule(FitConfig(), dim)  # today's default: only the lr differs
+    used, info = dim_rule(FitConfig(), dim)  # today's default: the lr and the haze weight
     assert info["dim"] and info["median_f_cos"] < 1e-3
-    assert used == dataclasses.replace(FitConfig(), lr=FitConfig().dim_lr)
+    d = FitConfig()
+    assert used == dataclasses.replace(d, lr=d.dim_lr, haze_weight=d.dim_haze_weight)
+    assert (used.lr, used.haze_weight, d.lr, d.haze_weight) == (5e-3, 2.0, 1e-2, 0.5)
     used, info = dim_rule(FitConfig(), bright)
     assert not info["dim"] and used == FitConfig()
 

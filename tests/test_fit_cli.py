@@ -65,6 +65,8 @@ def test_fit_options_reach_the_report(tmp_path):
 
     assert rep["machine"]["torch"] == torch.__version__  # fits are reproducible per release
     assert rep["machine"]["numpy"] == np.__version__
+    assert rep["machine"]["cores"] >= 1 and rep["machine"]["torch_threads"] >= 1
+    assert rep["machine"]["cpu"]  # the model name: another CPU can give other fits
     rc, out = _fit(
         tmp_path, "lambert", "--haze-eps", "0.01", "--haze-weight", "0.5", name="h.nbrdf.json"
     )

@@ -86,17 +86,33 @@ def fit_brdf(brdf: Any, cfg: FitConfig | None = None, desc: str = "fit") -> FitR
     return fit_sets([train], [held], cfg, desc=desc)
 
 
+def cpu_model() -> str:
+    """The CPU's model name (``platform.processor()`` is empty on Linux: /proc/cpuinfo)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or ""
+
+
 def machine() -> dict:
     """What a fit ran on: fits are deterministic for a seed within one environment, but another
-    torch or numpy release can change float summation order, and with it the fit (by about the
-    spread between seeds on the dim materials)."""
+    torch or numpy release, or another CPU (other vector kernels), can change float summation
+    order, and with it the fit (by about the spread between seeds on the dim materials)."""
+    import os
+
     import numpy
     import torch
 
     return {
         "python": platform.python_version(),
-        "cpu": platform.processor() or "",
+        "cpu": cpu_model(),
+        "cores": os.cpu_count(),
         "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
         "numpy": numpy.__version__,
     }
 

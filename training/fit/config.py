@@ -71,8 +71,8 @@ class FitConfig:
     same as ``haze_eps``). None: keep ``haze_eps``"""
     dim_haze_weight: float | None = 2.0
     """dim materials' ``haze_weight`` (see ``dim_threshold``): their haze is the image, and at
-    0.5 the near-mirrors chrome-steel and black-obsidian scored 0.003 lower in the MERL proxy.
-    None: keep ``haze_weight``"""
+    0.5 the near-mirrors chrome-steel and black-obsidian scored 0.003 to 0.006 lower in the MERL
+    proxy. None: keep ``haze_weight``"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
     large-batch one-cycle recipe take its high peak rate (the beta2 sweep of

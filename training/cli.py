@@ -43,11 +43,11 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    from training.commands import set_command_line
+    from training.commands import format_command
     from training.formats import FormatError
     from training.weights import WeightsError
 
-    set_command_line(argv)
+    args.command_line = format_command(sys.argv[1:] if argv is None else argv)
 
     try:
         return int(args.func(args) or 0)

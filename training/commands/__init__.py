@@ -2,20 +2,21 @@
 
 from __future__ import annotations
 
-_argv: list[str] | None = None
-"""the arguments ``training.cli.main`` was called with (None: use ``sys.argv``)"""
+import argparse
 
 
-def set_command_line(argv: list[str] | None) -> None:
-    """Record the arguments of the running ``main(argv)`` call (None: ``sys.argv[1:]``)."""
-    global _argv
-    _argv = None if argv is None else [str(a) for a in argv]
-
-
-def command_line() -> str:
-    """The command line that is running, as ``nbrdf ARGS`` (recorded in result files)."""
+def format_command(argv: list[str]) -> str:
+    """``argv`` (the arguments after the program name) as ``nbrdf ARGS``, shell-quoted."""
     import shlex
+
+    return "nbrdf " + " ".join(shlex.quote(str(a)) for a in argv)
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The command line that is running, as ``nbrdf ARGS`` (recorded in result files).
+
+    ``training.cli.main`` stores it on ``args`` (from its ``argv``, else ``sys.argv``); a
+    namespace built another way falls back to ``sys.argv``."""
     import sys
 
-    args = sys.argv[1:] if _argv is None else _argv
-    return "nbrdf " + " ".join(shlex.quote(a) for a in args)
+    return getattr(args, "command_line", None) or format_command(sys.argv[1:])

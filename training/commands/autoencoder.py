@@ -161,7 +161,7 @@ def _train(args) -> dict:
     data = load_data(args.data_dir)
     t0 = time.perf_counter()
     report = Trainer(cfg, data, args.out, progress=not args.quiet).run(resume=not args.no_resume)
-    report["command"] = command_line()
+    report["command"] = command_line(args)
     report["wall_seconds_this_call"] = round(time.perf_counter() - t0, 1)
     (Path(args.out) / "report.json").write_text(json.dumps(report, indent=1) + "\n")
     f = report["final"]
@@ -185,7 +185,7 @@ def _build(model: Path, bundle_dir: Path | None, args, report: dict | None) -> N
         out,
         args.data_dir,
         seed=args.seed or 0,
-        command=command_line(),
+        command=command_line(args),
         report=report,
         figures_dir=RESULTS,
     )
@@ -246,7 +246,7 @@ def cmd_bench(args) -> int:
         results[f"train_split_{label}"] = {
             k: v for k, v in train_res[label].items() if k != "per_material"
         }
-    results["command"] = command_line()
+    results["command"] = command_line(args)
     results["models"] = {k: str(v) for k, v in models.items()}
     args.results.mkdir(parents=True, exist_ok=True)
     reports = {"ae_image_loss": args.train_report}
@@ -316,7 +316,7 @@ def cmd_interp(args) -> int:
         s["latent"]["max_over_mean"] < s["direct"]["max_over_mean"] for s in summary.values()
     )
     out = {
-        "command": command_line(),
+        "command": command_line(args),
         "steps": args.steps,
         "pairs": summary,
         "latent_smoother_pairs": f"{smoother}/{len(summary)}",
@@ -360,7 +360,7 @@ def cmd_stability(args) -> int:
 
     bundle = load_bundle(args.bundle_dir)
     report = {
-        "command": command_line(),
+        "command": command_line(args),
         "ood_mahalanobis": bundle.ood_threshold,
         "extrapolation": extrapolation_probe(
             bundle, list(DEFAULT_PAIRS), np.linspace(-0.5, 1.5, 21)

@@ -108,9 +108,9 @@ def cmd_table(args) -> int:
     if args.aniso:
         from training.lod.aniso import build_aniso
 
-        doc = build_aniso([m.name for m in todo], cfg, args.out, args.weights, command_line())
+        doc = build_aniso([m.name for m in todo], cfg, args.out, args.weights, command_line(args))
     else:
-        doc = build(todo, cfg, args.out, args.weights, command_line(), args.data_dir)
+        doc = build(todo, cfg, args.out, args.weights, command_line(args), args.data_dir)
     print(f"wrote {args.out} ({len(doc['materials'])} materials) and {args.weights}")
     print("timing (s):", doc["runs"][-1]["timing_s"])
     return 0
@@ -130,7 +130,7 @@ def cmd_bench(args) -> int:
     if args.run:
         from training.lod.costs import measure_torch
 
-        measure_torch(costs_path, command_line())
+        measure_torch(costs_path, command_line(args))
     costs = json.loads(costs_path.read_text()) if costs_path.is_file() else None
     gl = json.loads(gl_path.read_text()) if gl_path.is_file() else None
     if gl is None:

@@ -417,6 +417,7 @@ def cmd_eval(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    from training.commands import command_line
     from training.data import default_data_dir
     from training.evaluate import ProtocolConfig
     from training.fit.config import FitConfig
@@ -429,9 +430,8 @@ def cmd_bench(args) -> int:
     if args.which == "speed":
         from training.fit import bench_speed
 
-        bench_speed.run(rgl, out, args.paper_epochs, seed=args.seed)
+        bench_speed.run(rgl, out, args.paper_epochs, seed=args.seed, command=command_line(args))
     elif args.which == "accuracy":
-        from training.commands import command_line
         from training.fit import bench_accuracy
 
         methods = args.methods.split(",") if args.methods else bench_accuracy.METHODS_DEFAULT
@@ -445,7 +445,7 @@ def cmd_bench(args) -> int:
             **{"progress": False, "threads": args.threads, "seed": args.seed, **overrides}
         ).validate()
         bench_accuracy.run(
-            [Path(p) for p in rgl], data_dir, out, methods, cfg, proto, command_line()
+            [Path(p) for p in rgl], data_dir, out, methods, cfg, proto, command_line(args)
         )
     elif args.which in ("merl", "batch"):
         from training.fit import bench_merl
@@ -456,8 +456,6 @@ def cmd_bench(args) -> int:
                 names = bench_merl.teacher_names(data_dir, args.teachers)
             overrides = recipe_overrides(args.set)
             cfg = FitConfig(**{"progress": False, "threads": args.threads, **overrides}).validate()
-            from training.commands import command_line
-
             bench_merl.run_proxy(
                 names,
                 data_dir,
@@ -467,7 +465,7 @@ def cmd_bench(args) -> int:
                 args.seeds,
                 args.resume,
                 args.teachers,
-                command_line(),
+                command_line(args),
             )
         else:
             bench_merl.run_batch(names[:6], data_dir, out, args.epochs, FitConfig(progress=False))
@@ -482,6 +480,7 @@ def cmd_bench(args) -> int:
             layers=tuple(args.layers),
             widths=tuple(args.widths or bench_sizes.WIDTHS),
             threads=args.threads,
+            command=command_line(args),
         )
     print(f"wrote {out}")
     return 0

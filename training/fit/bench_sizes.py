@@ -41,6 +41,7 @@ def run(
     layers: tuple[int, ...] = (1, 2),
     widths: tuple[int, ...] = WIDTHS,
     threads: int = 2,
+    command: str = "",
 ) -> dict:
     """Fit every size of ``layers`` x ``widths`` to all ``bsdfs`` at once (one batched
     ``fit_sets`` per size, the same training and held-out sets for every size), score, merge
@@ -50,7 +51,7 @@ def run(
 
     from training.evaluate import evaluate, render_views
     from training.fit.config import FitConfig
-    from training.fit.run import sets_for
+    from training.fit.run import machine, sets_for
     from training.fit.sources import open_source
     from training.fit.train import fit_sets
     from training.model import n_weights
@@ -86,6 +87,8 @@ def run(
             "heldout_eq1": res.heldout_eq1,
             "epochs": res.epochs,
             "fit_seconds": round(res.seconds, 1),
+            "command": command,
+            "machine": machine(),
         }
         tqdm.write(f"{key} {4 * n_weights(hidden)} B  mean SSIM {np.mean(ssim):.4f}")
         doc["materials"] = [r.name for r in refs]

@@ -36,10 +36,12 @@ def _ratio(paper_seconds: float, seconds: float | None) -> float | None:
     return round(paper_seconds / seconds, 2) if seconds else None
 
 
-def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -> dict:
+def run(
+    sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0, command: str = ""
+) -> dict:
     import torch
 
-    from training.fit.run import sets_for
+    from training.fit.run import machine, sets_for
     from training.fit.sources import open_source
     from training.fit.train import fit_sets
 
@@ -82,6 +84,8 @@ def run(sources: list[str], out: Path, paper_epochs: int = 100, seed: int = 0) -
             "default_curve": _curve(default),
             "default_seconds_to_paper_loss": d_hit,
             "default_speedup_to_paper_loss": _ratio(paper.seconds, d_hit),
+            "command": command,
+            "machine": machine(),
         }
         print(json.dumps({k: v for k, v in row.items() if "curve" not in k}), flush=True)
         doc["materials"][src.name] = row

@@ -91,18 +91,36 @@ def test_bad_input_raises_value_error():
 
 
 def test_size_sweep_chart_places_the_tabulated_baselines(tmp_path):
-    """bench-fit sizes puts Dupuy and NPF on its memory and cost axes from fit_accuracy.json."""
-    from training.fit.bench_sizes import _analytic_points, chart
+    """bench-fit sizes puts Dupuy and NPF on its memory and cost axes from fit_accuracy.json,
+    and times them with the networks in interleaved rounds."""
+    from training.fit.bench_sizes import _analytic_points, chart, measure_costs
 
     npf = NPFBRDF(d=np.ones((90, 3)), f=np.full((90, 3), 0.1), g=np.ones((90, 3)), kd=[0.2] * 3)
     acc = {
         "materials": {"m": {"methods": {"npf": {"params": npf.params(), "summary": {"ssim": 0.9}}}}}
     }
     (tmp_path / "fit_accuracy.json").write_text(json.dumps(acc))
-    doc = {"sizes": {}, "materials": ["m"]}
+    doc = {
+        "sizes": {"4": {"hidden": [4], "memory_bytes": 172, "ssim": 0.95}},
+        "materials": ["m"],
+    }
     _analytic_points(doc, tmp_path / "fit_accuracy.json", ["m"])
     row = doc["analytic"]["npf"]
-    assert row["memory_bytes"] == 3252 and row["ssim"] == 0.9 and row["seconds_per_million"] > 0
+    assert row["memory_bytes"] == 3252 and row["ssim"] == 0.9 and row["timed_with"] == "m"
     assert "dupuy" not in doc["analytic"]  # not in the file: no point
+    measure_costs(doc, tmp_path / "fit_accuracy.json", rounds=3)
+    for r in (row, doc["sizes"]["4"]):
+        lo, hi = r["seconds_per_million_range"]
+        assert 0 < lo <= r["seconds_per_million"] <= hi
+    assert doc["costs"]["torch_threads"] >= 1 and "3 interleaved rounds" in doc["costs"]["how"]
     chart(doc, tmp_path / "sizes.png")
     assert (tmp_path / "sizes.png").stat().st_size > 1000
+
+
+def test_size_sweep_costs_only_needs_a_stored_sweep(tmp_path, capsys):
+    """bench-fit sizes --costs-only on a missing file: a clear error, nothing written."""
+    from training.cli import main
+
+    out = tmp_path / "none.json"
+    assert main(["bench-fit", "sizes", "--costs-only", "--out", str(out)]) == 1
+    assert "no size sweep to re-time" in capsys.readouterr().err and not out.exists()

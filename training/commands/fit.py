@@ -368,6 +368,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="sizes: hidden widths (default 4 8 12 16 21 32)",
     )
+    bench.add_argument(
+        "--costs-only",
+        action="store_true",
+        help="sizes: re-time the stored sweep's networks and baselines together (interleaved "
+        "rounds) without refitting",
+    )
     bench.add_argument("--data-dir", type=Path, default=None)
     bench.set_defaults(func=cmd_bench)
 
@@ -472,6 +478,10 @@ def cmd_bench(args) -> int:
     else:
         from training.fit import bench_sizes
 
+        if args.costs_only:
+            bench_sizes.remeasure(out, args.threads)
+            print(f"wrote {out}")
+            return 0
         bench_sizes.run(
             [Path(p) for p in rgl],
             data_dir,

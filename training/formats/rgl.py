@@ -72,8 +72,20 @@ class RGLMeasured:
         self.variant = mi.variant()
 
     def fr(self, wi: np.ndarray, wo: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
-        wi = np.asarray(wi, dtype=np.float64)
-        wo = np.asarray(wo, dtype=np.float64)
+        """(N, 3) f_r at (N, 3) ``wi``, ``wo`` (local frame, ``training.conventions``).
+
+        Pairs with phi_d < 0 are mirrored across the x-z plane (y -> -y for both vectors) to
+        phi_d > 0 first. The material is isotropic, so the mirror image has the same f_r;
+        and Mitsuba 3.9's ``measured`` plugin evaluated the phi_d < 0 half differently from
+        one process to the next (up to 12 % on a few pairs, docs/benchmarks.md, "Same code,
+        other bits"), which made fits depend on the process, not only on the seed."""
+        from training.conventions import directions_to_angles
+
+        wi = np.array(wi, dtype=np.float64)
+        wo = np.array(wo, dtype=np.float64)
+        mirror = directions_to_angles(wi, wo)[3] < 0
+        wi[mirror, 1] *= -1.0
+        wo[mirror, 1] *= -1.0
         out = np.zeros((len(wi), 3))
         up = (wi[:, 2] > 1e-6) & (wo[:, 2] > 1e-6)
         idx = np.nonzero(up)[0]

@@ -78,14 +78,17 @@ def sizes() -> None:
     doc = _load("fit_sizes.json")
     if not doc:
         return
-    print("| network | bytes | mult-adds | s / 1e6 evals | mean SSIM | 1 - SSIM | worst material |")
+    print(
+        "| network | bytes | mult-adds | s / 1e6 evals (min to max) | mean SSIM | 1 - SSIM | "
+        "worst material |"
+    )
     print("|---|---|---|---|---|---|---|")
     rows = sorted(doc["sizes"].values(), key=lambda r: (len(r["hidden"]), r["memory_bytes"]))
     for r in rows:
         worst = min(range(len(r["per_material_ssim"])), key=lambda j: r["per_material_ssim"][j])
         print(
             f"| {'x'.join(map(str, r['hidden']))} | {r['memory_bytes']} | {r['mult_adds']} | "
-            f"{r['seconds_per_million']:.3f} | {r['ssim']:.4f} | {1 - r['ssim']:.4f} | "
+            f"{_cost(r)} | {r['ssim']:.4f} | {1 - r['ssim']:.4f} | "
             f"{doc['materials'][worst]} {r['per_material_ssim'][worst]:.3f} |"
         )
     if "released_21x21_ssim" in doc:
@@ -93,9 +96,44 @@ def sizes() -> None:
         print(f"| released 21x21 | 2700 | 630 | - | {s:.4f} | {1 - s:.4f} | |")
     for m, r in doc.get("analytic", {}).items():
         print(
-            f"| {m} | {r['memory_bytes']} | - | {r['seconds_per_million']:.3f} | "
+            f"| {m} | {r['memory_bytes']} | - | {_cost(r)} | "
             f"{r['ssim']:.4f} | {1 - r['ssim']:.4f} | |"
         )
+    print()
+
+
+def _cost(r: dict) -> str:
+    lo_hi = r.get("seconds_per_million_range")
+    rng = f" ({lo_hi[0]:.3f} to {lo_hi[1]:.3f})" if lo_hi else ""
+    return f"{r['seconds_per_million']:.3f}{rng}"
+
+
+def sampling_seeds() -> None:
+    """Rusinkiewicz (``ours``) against hemisphere sampling, per material and seed: seed 0 from
+    ``fit_accuracy.json``, seeds 1 and 2 from ``fit_sampling_seed{1,2}.json``."""
+    docs = {0: _load("fit_accuracy.json")}
+    docs.update({s: _load(f"fit_sampling_seed{s}.json") for s in (1, 2)})
+    docs = {s: d for s, d in docs.items() if d}
+    if len(docs) < 2:
+        return
+    seeds = sorted(docs)
+    print("| material | " + " | ".join(f"seed {s}: ours / hemisphere" for s in seeds) + " |")
+    print("|---|" + "---|" * len(seeds))
+    wins = {s: 0 for s in seeds}
+    for name in sorted(docs[seeds[0]]["materials"]):
+        cells = []
+        for s in seeds:
+            m = docs[s]["materials"][name]["methods"]
+            a, b = m["ours"]["summary"]["ssim"], m["ours-hemisphere"]["summary"]["ssim"]
+            wins[s] += a > b
+            cells.append(f"{'**' if a > b else ''}{a:.4f}{'**' if a > b else ''} / {b:.4f}")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    print("| Rusinkiewicz wins | " + " | ".join(f"{wins[s]} of 5" for s in seeds) + " |")
+    means = []
+    for s in seeds:
+        t = docs[s]["table"]
+        means.append(f"{t['ours']['ssim']:.4f} / {t['ours-hemisphere']['ssim']:.4f}")
+    print("| mean over materials | " + " | ".join(means) + " |")
     print()
 
 
@@ -111,6 +149,7 @@ def simple(name: str) -> None:
 
 if __name__ == "__main__":
     accuracy()
+    sampling_seeds()
     speed()
     for n in ("fit_merl.json", "fit_batch.json"):
         simple(n)

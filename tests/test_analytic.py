@@ -242,7 +242,6 @@ def test_torch_fit_step_on_alpha():
     [
         ("ggx:alpha=0.1,kd=0.2/0.1/0.05,ks=0.8", "ggx:alpha=0.1,kd=0.2/0.1/0.05,ks=0.8"),
         ("lambert:albedo=0.5", "lambert:albedo=0.5"),
-        ("lambert", "lambert:albedo=0.5"),
         ("blinn-phong:n=50,kd=0.5,ks=0.1/0.2/0.3", "blinn-phong:n=50,kd=0.5,ks=0.1/0.2/0.3"),
         (" Cook-Torrance : ks = 0.9 , m=0.2 ", "cook-torrance:m=0.2,kd=0.5,ks=0.9"),
         (
@@ -272,8 +271,12 @@ def test_parse_spec_values():
         ("ggx:beta=0.1", "'beta'"),
         ("ggx:alpha=abc", "alpha='abc'"),
         ("ggx:alpha=", "alpha=''"),
-        ("ggx:alpha=nan", "alpha must be finite"),
-        ("lambert:albedo=inf", "albedo must be finite"),
+        ("ggx:alpha=nan", "alpha='nan' is not a number"),
+        ("lambert:albedo=inf", "albedo='inf' is not a number"),
+        ("lambert", "give its parameters, e.g. lambert:albedo=0.5"),
+        ("ggx:alpha=0.1,,", "empty parameter"),
+        ("ggx:alpha=1_0", "alpha='1_0' is not a number"),
+        ("ggx:alpha=+0.1", "alpha='+0.1' is not a number"),
         ("ggx:alpha=0", "alpha must be finite and > 0"),
         ("cook-torrance:m=-0.1", "m must be"),
         ("aniso-ggx:alpha_y=-1", "alpha_y must be"),

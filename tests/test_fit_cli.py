@@ -68,7 +68,13 @@ def test_fit_options_reach_the_report(tmp_path):
     assert rep["machine"]["cores"] >= 1 and rep["machine"]["torch_threads"] >= 1
     assert rep["machine"]["cpu"]  # the model name: another CPU can give other fits
     rc, out = _fit(
-        tmp_path, "lambert", "--haze-eps", "0.01", "--haze-weight", "0.5", name="h.nbrdf.json"
+        tmp_path,
+        "lambert:albedo=0.5",
+        "--haze-eps",
+        "0.01",
+        "--haze-weight",
+        "0.5",
+        name="h.nbrdf.json",
     )
     rep = json.loads((tmp_path / "h.fit.json").read_text())
     assert rc == 0 and rep["options"]["haze_eps"] == 0.01 and rep["options"]["haze_weight"] == 0.5
@@ -96,7 +102,8 @@ def test_fit_paper_recipe_and_anisotropic_flag(tmp_path):
     from training.formats import load_weights
 
     assert load_weights(out).anisotropic
-    rc = main(["fit", "aniso-ggx", "--anisotropic", "-o", str(tmp_path / "b.h5"), *TINY])
+    aniso = "aniso-ggx:alpha_x=0.05"
+    rc = main(["fit", aniso, "--anisotropic", "-o", str(tmp_path / "b.h5"), *TINY])
     assert rc == 1 and not (tmp_path / "b.h5").exists()
 
 
@@ -165,9 +172,9 @@ def test_bad_files_clear_error_no_output(tmp_path, capsys, name, data, message):
         ("missing.binary", [], "no such file"),
         ("ggx:alpha=nan", [], "alpha"),
         ("phong:n=3", [], "unknown BRDF model"),
-        ("lambert", ["--device", "nonexistent-device"], "--device"),
+        ("lambert:albedo=0.5", ["--device", "nonexistent-device"], "--device"),
         ("no-such-material-xyz", ["--data-dir", "/nonexistent"], "unknown material"),
-        ("lambert", ["--adam-beta2", "1.5"], "adam_beta2"),
+        ("lambert:albedo=0.5", ["--adam-beta2", "1.5"], "adam_beta2"),
     ],
 )
 def test_bad_sources_and_options(tmp_path, capsys, source, extra, message):
@@ -177,19 +184,19 @@ def test_bad_sources_and_options(tmp_path, capsys, source, extra, message):
 
 
 def test_few_steps_per_epoch_warns(tmp_path, capsys):
-    rc, out = _fit(tmp_path, "lambert")  # 3000 pairs at the default batch of 8192: 1 step
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5")  # 3000 pairs at batch 8192: 1 step
     assert rc == 0 and out.is_file()
     assert "1 optimiser step(s) per epoch" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--batch-size", "128", name="b.nbrdf.json")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--batch-size", "128", name="b.nbrdf.json")
     assert rc == 0 and "optimiser step" not in capsys.readouterr().err
 
 
 def test_bad_output_suffix_and_bad_hidden(tmp_path, capsys):
-    rc = main(["fit", "lambert", "-o", str(tmp_path / "x.txt"), *TINY])
+    rc = main(["fit", "lambert:albedo=0.5", "-o", str(tmp_path / "x.txt"), *TINY])
     assert rc == 1 and "unknown weights format" in capsys.readouterr().err
     assert not (tmp_path / "x.txt").exists()
     with pytest.raises(SystemExit):
-        main(["fit", "lambert", "-o", str(tmp_path / "y.nbrdf.json"), "--hidden", "0,a"])
+        main(["fit", "lambert:albedo=0.5", "-o", str(tmp_path / "y.nbrdf.json"), "--hidden", "0,a"])
     assert "--hidden" in capsys.readouterr().err
 
 
@@ -285,31 +292,31 @@ def test_dim_material_rule(tmp_path):
 
 
 def test_bad_dim_threshold(tmp_path, capsys):
-    rc, out = _fit(tmp_path, "lambert", "--dim-threshold", "dark")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--dim-threshold", "dark")
     assert rc != 0 and not out.exists()
     assert "--dim-threshold wants a number or 'none'" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--dim-threshold", "-1")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--dim-threshold", "-1")
     assert rc != 0 and "dim_threshold must be in" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--revive", "often")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--revive", "often")
     assert rc != 0 and not out.exists()
     assert "--revive wants a number or 'none'" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--revive", "2")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--revive", "2")
     assert rc != 0 and "revive_until must be in" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--dim-haze-eps", "tiny")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--dim-haze-eps", "tiny")
     assert rc != 0 and not out.exists()
     assert "--dim-haze-eps wants a number or 'none'" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--dim-haze-eps", "5")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--dim-haze-eps", "5")
     assert rc != 0 and "dim_haze_eps must be in" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--dim-haze-weight", "heavy")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--dim-haze-weight", "heavy")
     assert rc != 0 and not out.exists()
     assert "--dim-haze-weight wants a number or 'none'" in capsys.readouterr().err
-    rc, out = _fit(tmp_path, "lambert", "--dim-haze-weight", "-1")
+    rc, out = _fit(tmp_path, "lambert:albedo=0.5", "--dim-haze-weight", "-1")
     assert rc != 0 and "dim_haze_weight must be in" in capsys.readouterr().err
 
 
 def test_fit_batch_bad_source_writes_nothing(tmp_path, capsys):
     out = tmp_path / "batch"
-    rc = main(["fit-batch", "lambert", "missing.bsdf", "-o", str(out), *TINY])
+    rc = main(["fit-batch", "lambert:albedo=0.5", "missing.bsdf", "-o", str(out), *TINY])
     assert rc == 1 and not out.exists()
     assert "missing.bsdf" in capsys.readouterr().err
 

@@ -26,12 +26,14 @@ Models (kd: Lambert diffuse albedo; ks: Schlick F0 for the microfacet models)
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
 import numpy as np
 
 from training.conventions import _xp
+from training.messages import quoted
 
 _EPS = 1e-12
 _PI = math.pi
@@ -193,7 +195,7 @@ class AnalyticBRDF:
             vals = vals * 3 if rgb and len(vals) == 1 else vals
             if len(vals) != (3 if rgb else 1):
                 want = "1 or 3 values" if rgb else "one number"
-                raise ValueError(f"{self.model}: {key} needs {want}, got {v!r}")
+                raise ValueError(f"{self.model}: {key} needs {want}, got {quoted(v)}")
             ok, desc = _RULES[rule]
             for x in vals:
                 if not math.isfinite(x) or not ok(x):
@@ -273,31 +275,43 @@ class AnisoGGX(AnalyticBRDF):
     anisotropic = True
 
 
-def parse_spec(spec: str) -> AnalyticBRDF:
-    """``model[:key=value,...]``; rgb values as ``a/b/c`` or one scalar; missing keys default.
+_NUMBER = re.compile(r"-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+"""a plain decimal number: no sign but minus, no underscores, no inf or nan, no spaces"""
 
-    E.g. ``ggx:alpha=0.1,kd=0.2/0.1/0.05,ks=0.8``. Raises ValueError naming the bad part.
+
+def _number(model: str, key: str, text: str) -> float:
+    if not _NUMBER.fullmatch(text):
+        raise ValueError(f"{model}: {key}={quoted(text)} is not a number (or a/b/c)")
+    return float(text)
+
+
+def parse_spec(spec: str) -> AnalyticBRDF:
+    """``model:key=value,...``; rgb values as ``a/b/c`` or one scalar; keys not given take the
+    model's defaults, but at least one must be given.
+
+    E.g. ``ggx:alpha=0.1,kd=0.2/0.1/0.05,ks=0.8``. Raises ValueError naming the bad part
+    (quoting at most a short prefix of it).
     """
-    model, _, body = spec.strip().partition(":")
+    model, colon, body = spec.strip().partition(":")
     model = model.strip().lower()
     if model not in MODELS:
-        raise ValueError(f"unknown BRDF model {model!r} in {spec!r}; known: {', '.join(MODELS)}")
+        raise ValueError(f"unknown BRDF model {quoted(model)}; known: {', '.join(MODELS)}")
     cls = MODELS[model]
+    example = cls().spec()
+    if not body.strip():
+        raise ValueError(f"{model}: give its parameters, e.g. {example}")
     kwargs: dict[str, Any] = {}
     for item in (s.strip() for s in body.split(",")):
         if not item:
-            continue
+            raise ValueError(f"{model}: empty parameter in {quoted(spec)} (e.g. {example})")
         key, eq, val = (s.strip() for s in item.partition("="))
         key = key.lower()
         if not eq:
-            raise ValueError(f"{model}: expected key=value, got {item!r}")
+            raise ValueError(f"{model}: expected key=value, got {quoted(item)}")
         if key not in cls.rules:
-            raise ValueError(f"{model}: unknown key {key!r}; allowed: {', '.join(cls.rules)}")
+            raise ValueError(f"{model}: unknown key {quoted(key)}; allowed: {', '.join(cls.rules)}")
         if key in kwargs:
             raise ValueError(f"{model}: key {key!r} given twice")
-        try:
-            nums = tuple(float(p) for p in val.split("/"))
-        except ValueError:
-            raise ValueError(f"{model}: {key}={val!r} is not a number (or a/b/c)") from None
+        nums = tuple(_number(model, key, p.strip()) for p in val.split("/"))
         kwargs[key] = nums[0] if len(nums) == 1 else nums
     return cls(**kwargs)

@@ -18,6 +18,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from training.messages import quoted
 from training.weights import NetworkWeights
 
 DATABASES = ("merl", "rgl", "nielsen")
@@ -42,7 +43,7 @@ def validate_name(name: object) -> str:
         raise ValueError(f"material name must be a string, got {type(name).__name__}")
     if not NAME_RE.fullmatch(name) or ".." in name:
         raise ValueError(
-            f"invalid material name {name!r}: use 1-128 characters from letters, digits, "
+            f"invalid material name {quoted(name)}: use 1-128 characters from letters, digits, "
             "'_', '.', '-', starting with a letter or digit, without '..'"
         )
     return name

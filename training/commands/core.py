@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
+
+NPY_FOLDER_HELP = ".nbrdf.json, .nbrdf.bin, .h5, or a folder ending in / for the npy files"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,13 +40,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "-o",
         "--output",
         required=True,
-        help=".nbrdf.json, .nbrdf.bin, .h5, or a folder ending in / for npy",
+        help=NPY_FOLDER_HELP + " (the suffix decides)",
     )
     conv.add_argument("--data-dir", type=Path, default=None)
     conv.set_defaults(func=cmd_convert)
 
-    info = sub.add_parser("info", help="describe a weights file or library material")
-    info.add_argument("input")
+    info = sub.add_parser(
+        "info", help="describe a weights file, a library material, a MERL or an RGL file"
+    )
+    info.add_argument(
+        "input", help=".nbrdf.json, .nbrdf.bin, .h5, .binary, .bsdf, or a library material name"
+    )
     info.add_argument("--data-dir", type=Path, default=None)
     info.set_defaults(func=cmd_info)
 
@@ -95,11 +102,19 @@ def cmd_materials(args) -> int:
 
 
 def cmd_convert(args) -> int:
-    from training.formats import mitsuba_npy, save_weights
+    from training.formats import FormatError, mitsuba_npy, save_weights, weight_format
 
-    weights = load_any(args.input, _data_dir(args))
     out = str(args.output)
-    if out.endswith("/") or Path(out).is_dir():
+    to_folder = out.endswith(("/", os.sep))
+    if not to_folder:
+        try:
+            weight_format(out)
+        except FormatError:
+            if not Path(out).is_dir():
+                raise FormatError(out, f"unknown output format (give {NPY_FOLDER_HELP})") from None
+            to_folder = True
+    weights = load_any(args.input, _data_dir(args))
+    if to_folder:
         mitsuba_npy.write(weights, out, weights.name or "material")
     else:
         save_weights(weights, out)
@@ -107,7 +122,43 @@ def cmd_convert(args) -> int:
     return 0
 
 
+def _describe_data(path: Path) -> dict | None:
+    """A MERL ``.binary`` or RGL ``.bsdf`` file -> what it holds; None for other files."""
+    low = path.name.lower()
+    if low.endswith(".binary"):
+        from training.formats import merl
+
+        table = merl.read(path)
+        return {
+            "name": table.name,
+            "kind": "MERL table",
+            "bins": [merl.N_TH, merl.N_TD, merl.N_PD],
+            "valid_entries": int(table.valid.sum()),
+            "bytes": path.stat().st_size,
+        }
+    if low.endswith(".bsdf"):
+        from training.formats import tensor_file
+        from training.formats.rgl import check_measured
+
+        fields = check_measured(tensor_file.read(path), str(path))
+        text = fields.get("description")
+        return {
+            "name": path.name.removesuffix(".bsdf"),
+            "kind": "RGL measured BSDF (Mitsuba tensor file)",
+            "description": bytes(text.array).decode("utf-8", "replace") if text else "",
+            "incidence_angles": int(fields["theta_i"].array.size),
+            "colour": "rgb" if "rgb" in fields else "spectra",
+            "fields": {n: list(f.array.shape) for n, f in fields.items()},
+            "bytes": path.stat().st_size,
+        }
+    return None
+
+
 def cmd_info(args) -> int:
+    described = _describe_data(Path(args.input))
+    if described is not None:
+        print(json.dumps(described, indent=1))
+        return 0
     weights = load_any(args.input, _data_dir(args))
     info = {
         "name": weights.name,

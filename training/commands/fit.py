@@ -379,10 +379,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_fit(args) -> int:
-    from training.fit import fit_to_file, report_path
+    from training.fit.outputs import check_output, report_path
+    from training.fit.sources import open_source
 
-    cfg = config_from_args(args)
-    report = fit_to_file(args.source, args.output, cfg, args.data_dir)
+    cfg = config_from_args(args).validate()
+    check_output(args.output, cfg)
+    source = open_source(args.source, args.data_dir)  # bad input fails before torch loads
+    from training.fit.run import fit_to_file
+
+    report = fit_to_file(source, args.output, cfg)
     print(
         f"wrote {args.output} and {report_path(args.output)}: {report['epochs']} epochs "
         f"({report['stopped']}), {report['seconds']:.1f} s, held-out loss "

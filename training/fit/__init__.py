@@ -3,19 +3,32 @@
 ``fit_brdf(brdf, cfg)`` -> ``FitResult``; ``fit_to_file(source, out, cfg)`` also writes the
 weights and the JSON report. Configuration: ``FitConfig`` (recommended recipe as defaults),
 ``paper_config()`` (the paper's recipe).
+
+The names load on first use, so importing ``training.fit.config`` (the CLI's option
+defaults) does not import torch.
 """
 
-from training.fit.config import PAPER_RECIPE, FitConfig, paper_config
-from training.fit.run import fit_brdf, fit_to_file, report_path
-from training.fit.train import FitResult, eq1_loss
+from __future__ import annotations
 
-__all__ = [
-    "PAPER_RECIPE",
-    "FitConfig",
-    "FitResult",
-    "eq1_loss",
-    "fit_brdf",
-    "fit_to_file",
-    "paper_config",
-    "report_path",
-]
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "PAPER_RECIPE": "training.fit.config",
+    "FitConfig": "training.fit.config",
+    "paper_config": "training.fit.config",
+    "fit_brdf": "training.fit.run",
+    "fit_to_file": "training.fit.run",
+    "report_path": "training.fit.outputs",
+    "FitResult": "training.fit.train",
+    "eq1_loss": "training.fit.train",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'training.fit' has no attribute {name!r}")
+    return getattr(importlib.import_module(module), name)

@@ -15,7 +15,8 @@ import time
 from pathlib import Path
 
 from training.fit.config import FitConfig
-from training.fit.run import check_output, dim_rule, save_fit, sets_for
+from training.fit.outputs import check_output
+from training.fit.run import dim_rule, save_fit, sets_for
 from training.fit.train import fit_sets
 
 
@@ -45,7 +46,7 @@ def fit_batch_to_dir(
         raise ValueError("fit-batch needs at least one SOURCE")
     if len(sources) > 256:
         raise ValueError(f"fit-batch takes at most 256 sources, got {len(sources)}")
-    check_output(Path(out_dir) / f"x.{fmt}", cfg)
+    check_output(Path(out_dir) / f"x.{fmt}", cfg, folder=True)
     t0 = time.perf_counter()
     opened = [open_source(s, data_dir) for s in sources]
     sets = [sets_for(o.brdf, cfg, o.spec) for o in opened]

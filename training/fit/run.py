@@ -6,25 +6,13 @@ import json
 import os
 import platform
 import time
-from pathlib import Path
 from typing import Any
 
 from training.fit.config import FitConfig
 from training.fit.dataset import build_training_set
+from training.fit.outputs import check_output, report_path
+from training.fit.sources import Source
 from training.fit.train import FitResult, fit_sets
-
-REPORT_SUFFIX = ".fit.json"
-
-
-def report_path(out: str | os.PathLike) -> Path:
-    """``x.nbrdf.json`` / ``x.nbrdf.bin`` / ``x.h5`` -> ``x.fit.json`` beside it."""
-    out = Path(out)
-    name = out.name
-    for suffix in (".nbrdf.json", ".nbrdf.bin", ".json", ".bin", ".h5"):
-        if name.lower().endswith(suffix):
-            name = name[: -len(suffix)]
-            break
-    return out.with_name(name + REPORT_SUFFIX)
 
 
 def sets_for(brdf: Any, cfg: FitConfig, what: str = "source"):
@@ -171,25 +159,21 @@ def save_fit(
     return report
 
 
-def check_output(out: str | os.PathLike, cfg: FitConfig) -> None:
-    """Fail before any work on an unknown suffix, or an anisotropic fit bound for ``.h5``
-    (the Keras layout cannot record the input kind, so it would load as isotropic)."""
-    from training.formats import weight_format
-
-    if weight_format(out) == "h5" and cfg.anisotropic:
-        raise ValueError(f"{out}: .h5 cannot mark a network as anisotropic; use .nbrdf.json")
-
-
 def fit_to_file(
-    source_spec: str, out: str | os.PathLike, cfg: FitConfig | None = None, data_dir=None
+    source: str | Source,
+    out: str | os.PathLike,
+    cfg: FitConfig | None = None,
+    data_dir=None,
 ) -> dict:
-    """Open SOURCE, fit, write ``out`` and its report; nothing is written if anything fails."""
+    """Open SOURCE (or take an opened ``Source``), fit, write ``out`` and its report; nothing
+    is written if anything fails, and a bad output fails before the source is read."""
     from training.fit.sources import open_source
 
     cfg = (cfg or FitConfig()).validate()
     check_output(out, cfg)
     t0 = time.perf_counter()
-    source = open_source(source_spec, data_dir)
+    if not isinstance(source, Source):
+        source = open_source(source, data_dir)
     train, held = sets_for(source.brdf, cfg, source.spec)
     t_data = time.perf_counter() - t0
     used, rule = dim_rule(cfg, train)

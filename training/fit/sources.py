@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from training.formats.errors import FormatError
+from training.messages import quoted
 
 WEIGHT_ENDINGS = (".h5", ".nbrdf.json", ".nbrdf.bin", ".json", ".bin")
 
@@ -89,7 +90,7 @@ def open_source(spec: str, data_dir: str | os.PathLike | None = None) -> Source:
         digest = hashlib.sha256(brdf.spec().encode()).hexdigest()
         return Source(_NumpyFr(brdf, brdf.spec()), "analytic", spec, digest, model)
     if low.endswith((".binary", ".bsdf", *WEIGHT_ENDINGS)) or "/" in spec:
-        raise FileNotFoundError(f"{spec}: no such file")
+        raise FileNotFoundError(f"{quoted(spec)}: no such file")
     if ":" in spec:
         parse_spec(spec)  # raises the parser's "unknown BRDF model" message
     from training.library import Library

@@ -156,7 +156,7 @@ def read(path: str | os.PathLike) -> MerlTable:
             data = f.read()
     except OSError as e:
         raise FormatError(path, f"cannot read ({e.strerror or e})") from e
-    dims = tuple(np.frombuffer(data, "<i4", 3, 0))
+    dims = tuple(int(v) for v in np.frombuffer(data, "<i4", 3, 0))
     if dims != (N_TH, N_TD, N_PD):
         raise FormatError(path, f"header dims {dims}, expected (90, 90, 180)")
     blocks = np.frombuffer(data, "<f8", 3 * N, 12).reshape(3, N)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from training.formats.errors import FormatError, atomic_write_bytes
+from training.formats.errors import FormatError, atomic_write_folder
 from training.weights import NetworkWeights, WeightsError
 
 
@@ -45,8 +45,8 @@ def to_zip(weights: NetworkWeights, name: str | None = None) -> bytes:
 
 
 def write(weights: NetworkWeights, folder: str | os.PathLike, name: str | None = None) -> None:
-    for fname, data in to_files(weights, name).items():
-        atomic_write_bytes(Path(folder) / fname, data)
+    """Write the six files into ``folder``, all or none of them (``atomic_write_folder``)."""
+    atomic_write_folder(folder, to_files(weights, name))
 
 
 def read(folder: str | os.PathLike, name: str, source: str = "") -> NetworkWeights:

@@ -124,6 +124,8 @@ def loads(text: str | bytes, where: str = "<string>") -> NetworkWeights:
         doc = json.loads(text, parse_constant=_reject_constant)
     except (ValueError, UnicodeDecodeError) as e:
         raise FormatError(where, f"not valid JSON ({e})") from e
+    except RecursionError:
+        raise FormatError(where, "not a weights document (JSON nested too deeply)") from None
     return from_document(doc, where)
 
 

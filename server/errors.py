@@ -11,7 +11,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from server.services.errors import ServiceError
+from server.services.errors import QUOTE_LIMIT, ServiceError, clip, quoted
 from training.formats.errors import FormatError
 from training.weights import WeightsError
 
@@ -19,11 +19,17 @@ log = logging.getLogger("nbrdf.server")
 
 
 def _validation_detail(exc: RequestValidationError) -> list[dict]:
+    """pydantic's errors, JSON-safe and short: the input as a cut ``repr`` (it may hold NaN
+    or bytes), the message and the location (keys of the body are user input) cut too."""
     out = []
     for err in exc.errors():
         item = {k: err[k] for k in ("type", "loc", "msg") if k in err}
-        if "input" in err:  # inputs may hold NaN or bytes: keep them JSON-safe and short
-            item["input"] = repr(err["input"])[:200]
+        if "loc" in item:
+            item["loc"] = [clip(p, QUOTE_LIMIT) if isinstance(p, str) else p for p in item["loc"]]
+        if "msg" in item:
+            item["msg"] = clip(str(item["msg"]))
+        if "input" in err:
+            item["input"] = quoted(err["input"])
         out.append(item)
     return out
 
@@ -31,12 +37,12 @@ def _validation_detail(exc: RequestValidationError) -> list[dict]:
 def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(ServiceError)
     async def service_error(request: Request, exc: ServiceError) -> JSONResponse:
-        return JSONResponse({"detail": str(exc)}, status_code=exc.status)
+        return JSONResponse({"detail": clip(str(exc))}, status_code=exc.status)
 
     @app.exception_handler(FormatError)
     @app.exception_handler(WeightsError)
     async def bad_weights(request: Request, exc: Exception) -> JSONResponse:
-        return JSONResponse({"detail": f"invalid weights: {exc}"}, status_code=422)
+        return JSONResponse({"detail": clip(f"invalid weights: {exc}")}, status_code=422)
 
     @app.exception_handler(RequestValidationError)
     async def invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -52,7 +58,7 @@ def install_error_handlers(app: FastAPI) -> None:
     async def unexpected(request: Request, exc: Exception) -> JSONResponse:
         log.exception("unhandled error on %s %s", request.method, request.url.path)
         return JSONResponse(
-            {"detail": f"internal error: {type(exc).__name__}: {exc}"}, status_code=500
+            {"detail": clip(f"internal error: {type(exc).__name__}: {exc}")}, status_code=500
         )
 
 

@@ -2,8 +2,9 @@
 
 The lifespan loads everything once into ``app.state``: the released weights (when the data is
 fetched), the autoencoder bundle, the saved-materials database, the GL render service. Routes
-are under ``/api``; the browser app (``web/``) at ``/``; the shared GLSL at
-``/glsl/nbrdf_mlp.glsl``; the golden vectors at ``/golden/golden_vectors.json``; docs at ``/docs``.
+are under ``/api`` (wrong methods and unknown paths answered by ``server.api.methods``); the
+browser app (``web/``) at ``/``; the shared GLSL at ``/glsl/nbrdf_mlp.glsl``; the golden vectors
+at ``/golden/golden_vectors.json``; docs at ``/docs``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
 from server.api.fast_render import RenderFastPath
+from server.api.methods import ApiMethods
+from server.api.openapi import install_openapi
 from server.api.routes import embedding, health, importance, latent, library, lod, materials, render
 from server.errors import BodyLimitMiddleware, install_error_handlers
 from server.render.gl import default_rasterizer_threads
@@ -124,6 +127,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     install_error_handlers(app)
+    install_openapi(app, settings)
     for module in (health, materials, latent, embedding, importance, render, library, lod):
         app.include_router(module.router, prefix="/api")
 
@@ -146,7 +150,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.mount("/", StaticFiles(directory=web, html=True), name="web")
 
     app.state.render_fast_path = {"answered": 0}
-    app.add_middleware(RenderFastPath)  # innermost: logged and body-limited like the route
+    app.add_middleware(ApiMethods)  # innermost: /api paths never reach the static mount
+    app.add_middleware(RenderFastPath)  # logged and body-limited like the route
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(RequestLogMiddleware)
     return app

@@ -37,9 +37,11 @@ def parse(query: bytes, max_size: int) -> tuple[str | None, str | None, RenderPa
         return None
     values: dict = dict(_DEFAULTS)
     if "size" in q:
-        if not _INT.fullmatch(q["size"]) or int(q["size"]) > max_size:
+        if not _INT.fullmatch(q["size"]):
             return None
         values["size"] = int(q["size"])
+    if values["size"] > max_size:  # the default too: the route rejects it over the limit
+        return None
     for key, (lo, hi) in _BOUNDS.items():
         if key in q:
             if not _FLOAT.fullmatch(q[key]) or not lo <= float(q[key]) <= hi:

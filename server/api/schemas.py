@@ -1,38 +1,125 @@
-"""Request and response bodies. Latents and numbers are checked for NaN/Inf here (JSON
-parsers accept ``NaN``); the latent's exact length is checked against the loaded bundle."""
+"""Request and response bodies, and the error bodies every route documents.
+
+Bodies are strict (``ConfigDict(strict=True)``): numbers must be JSON numbers (a float field
+takes an integer, no field takes ``true`` or ``"1.5"``), integer fields whole numbers. What a
+schema can say is in it: the material-name pattern, the latent's 32 finite values and their
+bound, the ranges, "exactly one of" (``oneOf``, which the routes check too). What it cannot (a
+weights document that makes a network, an analytic spec) the routes check and answer 422 with
+a string ``detail``. Limits that come from the settings (``NBRDF_MAX_RENDER_SIZE``,
+``NBRDF_MAX_BATCH``) are marked ``SETTING`` and filled in by ``server.api.openapi``."""
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-MAX_LATENT = 1024
-"""schema bound on latent length; the bundle's latent_dim (32) is checked by the services"""
+LATENT_DIM = 32
+"""values in a latent (the bundle's ``latent_dim``; ``check_latent`` checks the loaded one)"""
+LATENT_BOUND = 1e30
+"""largest magnitude of a latent value: the decoder's weights stay finite well beyond it
+(1e37), the float32 limit (3.4e38) makes them NaN"""
+NAME_PATTERN = r"^[A-Za-z0-9](?:\.?[A-Za-z0-9_-])*\.?$"
+"""``training.library.NAME_RE`` without ``..`` (no dot after a dot), as a JSON Schema pattern;
+with ``max_length=128`` it accepts exactly what ``training.library.validate_name`` accepts"""
+NAME_CHARS = 128
+NAME_EXAMPLE = "blue-acrylic"
+SETTING = "x-nbrdf-setting"
+"""schema key: the ``Settings`` field that bounds this value (``server.api.openapi``)"""
 
 
-def _finite_list(values: list[float]) -> list[float]:
-    bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
-    if bad:
-        raise ValueError(f"values must be finite numbers; NaN or Inf at index {bad[:8]}")
-    return values
+def setting(name: str) -> dict[str, str]:
+    """``json_schema_extra`` of a value bounded by the setting ``name``."""
+    return {SETTING: name}
 
 
+def _whole(value: object) -> object:
+    """A JSON number with no fraction is an integer (JSON Schema's ``integer``): 8.0 -> 8."""
+    return int(value) if isinstance(value, float) and value.is_integer() else value
+
+
+Int = Annotated[int, BeforeValidator(_whole)]
+"""an integer field of a strict body: 8 or 8.0, not 8.5, ``true`` or ``"8"``"""
 T = Annotated[float, Field(ge=-10, le=11, allow_inf_nan=False)]
+TList = Annotated[
+    list[T], Field(min_length=1, max_length=64, json_schema_extra=setting("max_batch"))
+]
+LatentValue = Annotated[float, Field(ge=-LATENT_BOUND, le=LATENT_BOUND, allow_inf_nan=False)]
 Latent = Annotated[
-    list[float],
-    Field(min_length=1, max_length=MAX_LATENT, description="latent vector (32 numbers)"),
-    AfterValidator(_finite_list),
+    list[LatentValue],
+    Field(
+        min_length=LATENT_DIM,
+        max_length=LATENT_DIM,
+        description=f"latent vector ({LATENT_DIM} finite numbers)",
+    ),
 ]
 NbrdfDocument = Annotated[
     dict[str, Any], Field(description="a .nbrdf.json document (docs/formats.md, version 1)")
 ]
-MaterialName = Annotated[str, Field(min_length=1, max_length=128)]
+MaterialName = Annotated[
+    str,
+    Field(
+        min_length=1,
+        max_length=NAME_CHARS,
+        pattern=NAME_PATTERN,
+        description="1-128 letters, digits, '_', '.', '-', starting with a letter or digit, "
+        "without '..'",
+        examples=[NAME_EXAMPLE],
+    ),
+]
+
+
+def exactly_one(*fields: str) -> dict[str, Any]:
+    """``json_schema_extra`` of a body that takes exactly one of ``fields`` (not null)."""
+    return {
+        "oneOf": [{"required": [f], "properties": {f: {"not": {"type": "null"}}}} for f in fields]
+    }
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+class ErrorOut(BaseModel):
+    """Every error but request validation: ``{"detail": "message"}``."""
+
+    detail: str
+
+
+class ValidationIssue(BaseModel):
+    type: str
+    loc: list[str | int]
+    msg: str
+    input: str | None = None
+    """``repr`` of the rejected value, cut to 60 characters"""
+
+
+class ValidationErrorOut(BaseModel):
+    """422: the request's schema violations (a list), or a message (a string) for input that
+    the schema cannot judge (exactly one of two fields, a weights document, a latent the
+    loaded bundle does not take, an analytic spec)."""
+
+    detail: list[ValidationIssue] | str
+
+
+ERRORS = {
+    400: "The body could not be read (not UTF-8 JSON)",
+    404: "No such material (or saved material)",
+    409: "The name is taken",
+    413: "The body is larger than NBRDF_MAX_BODY_BYTES",
+    422: "Invalid input",
+    503: "A part this needs is not loaded (autoencoder bundle, GL context, importance sampling)",
+}
+BODY_ERRORS = (400, 413, 422)
+"""what a route with a JSON body can answer before it runs"""
+
+
+def errors(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """``responses=`` of a route that answers these error statuses."""
+    return {
+        c: {"model": ValidationErrorOut if c == 422 else ErrorOut, "description": ERRORS[c]}
+        for c in sorted(set(codes))
+    }
 
 
 class DecodeIn(Strict):
@@ -48,7 +135,7 @@ class DecodeOut(BaseModel):
 class InterpolateIn(Strict):
     a: MaterialName | Latent
     b: MaterialName | Latent
-    t: T | Annotated[list[T], Field(min_length=1, max_length=64)] = 0.5
+    t: T | TList = 0.5
     """0 = a, 1 = b; values outside [0, 1] extrapolate (within [-10, 11])"""
     space: Literal["latent", "weights"] = "latent"
 
@@ -63,8 +150,8 @@ class InterpolateOut(BaseModel):
 
 
 class GenerateIn(Strict):
-    n: int = Field(8, ge=1, le=64)
-    seed: int = Field(0, ge=0, le=2**32 - 1)
+    n: Int = Field(8, ge=1, le=64, json_schema_extra=setting("max_batch"))
+    seed: Int = Field(0, ge=0, le=2**32 - 1)
     near: MaterialName | None = None
     spread: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] | None = None
 
@@ -116,6 +203,9 @@ class EmbeddingOut(BaseModel):
 
 
 class SaveIn(Strict):
+    """Exactly one of ``latent`` and ``weights``."""
+
+    model_config = ConfigDict(json_schema_extra=exactly_one("latent", "weights"))
     name: MaterialName
     latent: Latent | None = None
     weights: NbrdfDocument | None = None
@@ -135,10 +225,13 @@ class SavedList(BaseModel):
 
 
 class RenderIn(Strict):
+    """Exactly one of ``latent``, ``weights`` and ``material``."""
+
+    model_config = ConfigDict(json_schema_extra=exactly_one("latent", "weights", "material"))
     latent: Latent | None = None
     weights: NbrdfDocument | None = None
     material: MaterialName | None = None
-    size: int = Field(256, ge=1)
+    size: Int = Field(256, ge=1, json_schema_extra=setting("max_render_size"))
     light_theta: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 45.0
     light_phi: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 0.0
     exposure: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 1.0

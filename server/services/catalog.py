@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from server.services.bundle_state import BundleState
-from server.services.errors import NO_BUNDLE, Invalid, NotFound, Unavailable
+from server.services.errors import NO_BUNDLE, Invalid, NotFound, Unavailable, quoted
 from server.services.saved import SavedStore
 from training.library import Library, validate_name
 from training.weights import NetworkWeights
@@ -114,7 +114,7 @@ class Catalog:
             return self._saved_entry(s.name, s.latent)
         except NotFound:
             pass
-        raise NotFound(f"unknown material {name!r} ({len(self._static)} built-in materials)")
+        raise NotFound(f"unknown material {quoted(name)} ({len(self._static)} built-in materials)")
 
     def loaded_weights(self, name: str) -> NetworkWeights | None:
         """A built-in material's weights if they are in memory already (no file or database
@@ -149,5 +149,7 @@ class Catalog:
         try:
             z = bundle.encode(self.weights(name).flat()[None])[0]
         except ValueError as e:
-            raise Invalid(f"material {name!r} cannot be encoded by the autoencoder: {e}") from None
+            raise Invalid(
+                f"material {quoted(name)} cannot be encoded by the autoencoder: {e}"
+            ) from None
         return np.asarray(z, dtype=np.float32)

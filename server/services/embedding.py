@@ -14,7 +14,7 @@ import threading
 import numpy as np
 
 from server.services.catalog import Catalog
-from server.services.errors import Invalid
+from server.services.errors import Invalid, quoted
 
 K_NEIGHBOURS = 5
 
@@ -50,7 +50,7 @@ class EmbeddingService:
 
     def points(self, method: str) -> list[dict]:
         if method not in ("tsne", "pca"):
-            raise Invalid(f"unknown embedding method {method!r} (tsne or pca)")
+            raise Invalid(f"unknown embedding method {quoted(method)} (tsne or pca)")
         self.catalog.require_bundle()
         out = []
         for e in self.catalog.entries():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from training.messages import QUOTE_LIMIT, quoted  # noqa: F401 (re-exported: the CLI's rule)
+
 
 class ServiceError(Exception):
     """Base: ``status`` is the HTTP status the API answers with; ``str(e)`` the message."""
@@ -30,3 +32,12 @@ class Unavailable(ServiceError):
 
 
 NO_BUNDLE = "no autoencoder bundle loaded"
+
+MESSAGE_CHARS = 300
+"""an error message is cut to this many characters (the net under ``quoted``: messages from
+parsers that may quote more of the input)"""
+
+
+def clip(message: str, limit: int = MESSAGE_CHARS) -> str:
+    """``message`` cut to ``limit`` characters and "…"."""
+    return message if len(message) <= limit else message[:limit] + "…"

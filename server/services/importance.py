@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from server.services.errors import Invalid, NotFound, Unavailable
+from server.services.errors import Invalid, NotFound, Unavailable, quoted
 
 MODELS = ("phong", "ggx")
 UNAVAILABLE = "importance sampling is not available"
@@ -39,7 +39,7 @@ class ImportanceService:
         """The schema document for a material name (known to the bundle or the labels) or a
         (latent_dim,) latent."""
         if model not in MODELS:
-            raise Invalid(f"unknown sampling model {model!r} ({' or '.join(MODELS)})")
+            raise Invalid(f"unknown sampling model {quoted(model)} ({' or '.join(MODELS)})")
         if self.fn is None:
             raise Unavailable(f"{UNAVAILABLE}: {self.error}")
         if not isinstance(name_or_latent, str):

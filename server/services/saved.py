@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from server.services.errors import Conflict, NotFound
+from server.services.errors import Conflict, NotFound, quoted
 from training.weights import NetworkWeights
 
 SCHEMA = """
@@ -78,7 +78,7 @@ class SavedStore:
             try:
                 self.db.execute("INSERT INTO saved_materials VALUES (?, ?, ?, ?, ?, ?, ?)", row)
             except sqlite3.IntegrityError:
-                raise Conflict(f"a saved material called {weights.name!r} exists") from None
+                raise Conflict(f"a saved material called {quoted(weights.name)} exists") from None
         return SavedMaterial(weights.name, created, weights, None if latent is None else latent)
 
     def _row(self, row: tuple) -> SavedMaterial:
@@ -98,7 +98,7 @@ class SavedStore:
             cur = self.db.execute("SELECT * FROM saved_materials WHERE name = ?", (name,))
             row = cur.fetchone()
         if row is None:
-            raise NotFound(f"no saved material called {name!r}")
+            raise NotFound(f"no saved material called {quoted(name)}")
         return self._row(row)
 
     def all(self) -> list[SavedMaterial]:
@@ -129,7 +129,7 @@ class SavedStore:
         with self._lock:
             cur = self.db.execute("DELETE FROM saved_materials WHERE name = ?", (name,))
         if cur.rowcount == 0:
-            raise NotFound(f"no saved material called {name!r}")
+            raise NotFound(f"no saved material called {quoted(name)}")
 
     def integrity(self) -> str:
         with self._lock:

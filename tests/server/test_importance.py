@@ -43,4 +43,4 @@ def test_errors(client, url, status):
 
 def test_bad_latent_is_422(client, need_bundle):
     r = client.post("/api/importance-sampling", json={"latent": [0.0] * 3, "model": "ggx"})
-    assert r.status_code == 422 and "expected 32" in r.json()["detail"]
+    assert r.status_code == 422 and "at least 32 items" in str(r.json()["detail"])

@@ -39,13 +39,19 @@ def test_decode_far_latent_is_flagged(client, need_bundle):
 @pytest.mark.parametrize(
     "content,msg",
     [
-        (b'{"latent": [' + b",".join([b"0"] * 31) + b"]}", "expected 32"),
-        (b'{"latent": [' + b",".join([b"0"] * 33) + b"]}", "expected 32"),
-        (b'{"latent": [NaN' + b",0" * 31 + b"]}", "NaN or Inf at index [0]"),
-        (b'{"latent": [0' + b",0" * 30 + b",Infinity]}", "NaN or Inf at index [31]"),
-        (b'{"latent": [1e39' + b",0" * 31 + b"]}", "overflow float32"),
+        (b'{"latent": [' + b",".join([b"0"] * 31) + b"]}", "at least 32 items"),
+        (b'{"latent": [' + b",".join([b"0"] * 33) + b"]}", "at most 32 items"),
+        (
+            b'{"latent": [NaN' + b",0" * 31 + b"]}",
+            "'loc': ['body', 'latent', 0], 'msg': 'Input should be a finite number'",
+        ),
+        (
+            b'{"latent": [0' + b",0" * 30 + b",Infinity]}",
+            "'loc': ['body', 'latent', 31], 'msg': 'Input should be a finite number'",
+        ),
+        (b'{"latent": [1e39' + b",0" * 31 + b"]}", "less than or equal to"),
         (b'{"latent": "zero"}', "valid list"),
-        (b'{"latent": []}', "at least 1"),
+        (b'{"latent": []}', "at least 32 items"),
         (b'{"z": []}', "Field required"),
         (b"not json", "JSON decode error"),
     ],
@@ -89,7 +95,7 @@ def test_interpolate_weight_space_mixes_original_weights(client, need_bundle):
     "body,status,msg",
     [
         ({"a": "chrome", "b": "unobtainium"}, 404, "unknown material"),
-        ({"a": "chrome", "b": [0.0] * 5}, 422, "expected 32"),
+        ({"a": "chrome", "b": [0.0] * 5}, 422, "at least 32 items"),
         ({"a": "chrome", "b": "nickel", "t": list(range(65))}, 422, "at most 64"),
         ({"a": "chrome", "b": "nickel", "space": "pixels"}, 422, "'latent' or 'weights'"),
         ({"a": "chrome", "b": "nickel", "t": 1e30}, 422, "less than or equal to 11"),

@@ -35,6 +35,12 @@ def test_end_to_end(live_server):
             "/api/library", content=b"{" * 1_100_000, headers={"content-type": "application/json"}
         )
         assert r.status_code == 413
+        head = c.head(mats[0]["thumbnail_url"])  # HEAD as GET, no body, over real HTTP
+        assert head.status_code == 200 and head.content == b""
+        assert head.headers["content-length"] == str(len(png.content))
+        r = c.put("/api/library")
+        assert r.status_code == 405 and r.headers["allow"] == "GET, HEAD, POST"
+        assert c.post("/api/nope").json() == {"detail": "Not Found"}
     assert srv.stop() in (0, -signal.SIGTERM)  # uvicorn re-raises SIGTERM after shutting down
     assert '"event": "shutdown", "database": "closed"' in srv.logs()
     lines = [json.loads(x) for x in srv.logs().splitlines() if x.startswith('{"event": "request"')]

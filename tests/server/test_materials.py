@@ -33,7 +33,7 @@ def test_get_material_and_errors(client):
     assert "unknown material 'blue-acrylik'" in r.json()["detail"]
     r = client.get("/api/materials/bad..name")
     assert r.status_code == 422
-    assert "invalid material name" in r.json()["detail"]
+    assert r.json()["detail"][0]["type"] == "string_pattern_mismatch"
 
 
 def test_weights_in_every_format_match_the_released_file(client, settings):

@@ -94,7 +94,7 @@ def test_light_below_the_horizon_is_black_on_the_far_side(client):
         ("material=chrome&light_theta=nan", "finite"),
         ("size=32", "exactly one of"),
         ("material=chrome&analytic=ggx", "exactly one of"),
-        ("analytic=lambert", "ggx only"),
+        ("analytic=lambert:albedo=0.5", "ggx only"),
         ("analytic=ggx:alpha=-1", "alpha"),
     ],
 )
@@ -369,3 +369,16 @@ def test_render_fast_path_answers_as_the_route(client):
         for h in ("content-type", "content-length", "content-disposition"):
             assert fast.headers.get(h) == route.headers.get(h), (query, h)
     assert both(FAST[0])[0].status_code == 200
+
+
+def test_the_default_size_over_the_limit_is_rejected_by_the_fast_path_too(client):
+    """Under an ``NBRDF_MAX_RENDER_SIZE`` below the default size (256), a render without
+    ``size=`` is the route's 422 (the fast path used to render it at 256 px)."""
+    settings = client.app.state.settings
+    client.get("/api/render?material=chrome&size=8")  # weights in memory: the fast path's case
+    before, settings.max_render_size = settings.max_render_size, 128
+    try:
+        r = client.get("/api/render?material=chrome")
+    finally:
+        settings.max_render_size = before
+    assert r.status_code == 422 and "over the limit 128" in r.json()["detail"]

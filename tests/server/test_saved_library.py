@@ -64,5 +64,5 @@ def test_save_from_latent(client, need_bundle):
     assert r.status_code == 201
     assert np.allclose(r.json()["latent"], z)
     r = client.post("/api/library", json={"name": "short", "latent": z[:-1]})
-    assert r.status_code == 422 and "expected 32" in r.json()["detail"]
+    assert r.status_code == 422 and "at least 32 items" in str(r.json()["detail"])
     client.delete("/api/library/from-latent")

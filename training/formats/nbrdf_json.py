@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from training.formats.errors import FormatError, atomic_write_text
+from training.messages import quoted
 from training.weights import NetworkWeights, WeightsError
 
 FORMAT = "nbrdf"
@@ -63,13 +64,13 @@ def from_document(doc: Any, where: str = "<document>") -> NetworkWeights:
     if extra:
         raise bad(f"unknown keys {sorted(extra)}")
     if doc["format"] != FORMAT:
-        raise bad(f'"format" must be "nbrdf", got {doc["format"]!r}')
+        raise bad(f'"format" must be "nbrdf", got {quoted(doc["format"])}')
     if doc["version"] != VERSION or isinstance(doc["version"], bool):
-        raise bad(f'unsupported "version" {doc["version"]!r} (this reader knows 1)')
+        raise bad(f'unsupported "version" {quoted(doc["version"])} (this reader knows 1)')
     if doc["input"] not in ("hd6", "hd6-aniso"):
-        raise bad(f'"input" must be "hd6" or "hd6-aniso", got {doc["input"]!r}')
+        raise bad(f'"input" must be "hd6" or "hd6-aniso", got {quoted(doc["input"])}')
     if doc["output"] != "expm1_relu":
-        raise bad(f'"output" must be "expm1_relu", got {doc["output"]!r}')
+        raise bad(f'"output" must be "expm1_relu", got {quoted(doc["output"])}')
     for key in ("name", "source"):
         if not isinstance(doc[key], str):
             raise bad(f'"{key}" must be a string')
@@ -90,7 +91,9 @@ def from_document(doc: Any, where: str = "<document>") -> NetworkWeights:
             w = np.asarray(layer["weight"], dtype=np.float64)
             b = np.asarray(layer["bias"], dtype=np.float64)
         except (TypeError, ValueError) as e:
-            raise bad(f"layer {j}: weight/bias are not rectangular arrays of numbers ({e})") from e
+            raise bad(
+                f"layer {j}: weight/bias are not rectangular arrays of numbers ({quoted(str(e))})"
+            ) from e
         both = np.concatenate([w.ravel(), b.ravel()])
         if np.any(np.abs(both[np.isfinite(both)]) > np.finfo(np.float32).max):
             raise bad(f"layer {j}: values overflow float32")

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from training.formats.errors import FormatError
+from training.messages import quoted
 
 MAGIC = b"tensor_file\x00"
 VERSION = (1, 0)
@@ -90,7 +91,9 @@ def parse(data: bytes, where: str) -> dict[str, Field]:
             ndim, code, offset = struct.unpack_from("<HBQ", data, pos)
             pos += 11
             if ndim > MAX_NDIM or code not in DTYPES:
-                raise bad(f"field {raw_name.decode()!r}: damaged header (ndim {ndim}, type {code})")
+                raise bad(
+                    f"field {quoted(raw_name.decode())}: damaged header (ndim {ndim}, type {code})"
+                )
             shape = struct.unpack_from(f"<{ndim}Q", data, pos)
             pos += 8 * ndim
             specs.append(
@@ -103,14 +106,14 @@ def parse(data: bytes, where: str) -> dict[str, Field]:
     for name, dtype, offset, shape in specs:
         if offset != _align8(expected_end):
             raise bad(
-                f"field {name!r} starts at byte {offset}, the header's layout puts it at "
+                f"field {quoted(name)} starts at byte {offset}, the header's layout puts it at "
                 f"{_align8(expected_end)} (damaged header)"
             )
         if any(data[expected_end:offset]):
-            raise bad(f"non-zero padding before field {name!r} (damaged header)")
+            raise bad(f"non-zero padding before field {quoted(name)} (damaged header)")
         n_bytes = int(np.prod(shape, dtype=object)) * dtype.itemsize
         if n_bytes > MAX_BYTES:
-            raise bad(f"field {name!r} declares {n_bytes} bytes, more than {MAX_BYTES}")
+            raise bad(f"field {quoted(name)} declares {n_bytes} bytes, more than {MAX_BYTES}")
         expected_end = offset + n_bytes
     if len(data) != expected_end:
         raise bad(
@@ -120,7 +123,7 @@ def parse(data: bytes, where: str) -> dict[str, Field]:
     fields = {}
     for name, dtype, offset, shape in specs:
         if name in fields:
-            raise bad(f"field {name!r} appears twice")
+            raise bad(f"field {quoted(name)} appears twice")
         count_values = int(np.prod(shape, dtype=np.int64))
         array = np.frombuffer(data, dtype, count_values, offset).reshape(shape)
         fields[name] = Field(name, array, offset)

@@ -7,11 +7,11 @@ from typing import Literal
 from fastapi import APIRouter
 
 from server.api.deps import EmbeddingDep
-from server.api.schemas import EmbeddingOut
+from server.api.schemas import EmbeddingOut, errors
 
 router = APIRouter(tags=["latent space"])
 
 
-@router.get("/embedding")
+@router.get("/embedding", responses=errors(422, 503))
 def embedding(emb: EmbeddingDep, method: Literal["tsne", "pca"] = "tsne") -> EmbeddingOut:
     return EmbeddingOut(method=method, points=emb.points(method))

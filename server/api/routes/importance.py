@@ -9,7 +9,8 @@ from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 
 from server.api.deps import CatalogDep, ImportanceDep
-from server.api.schemas import ImportanceIn
+from server.api.params import NamePath
+from server.api.schemas import BODY_ERRORS, ImportanceIn, errors
 from server.services.latent import check_latent
 
 router = APIRouter(tags=["importance sampling"])
@@ -20,9 +21,9 @@ def _reply(doc: dict, filename: str, download: bool) -> JSONResponse:
     return JSONResponse(doc, headers=headers)
 
 
-@router.get("/materials/{name}/importance-sampling")
+@router.get("/materials/{name}/importance-sampling", responses=errors(404, 422, 503))
 def material_parameters(
-    name: str,
+    name: NamePath,
     catalog: CatalogDep,
     importance: ImportanceDep,
     model: Literal["phong", "ggx"] = "phong",
@@ -36,7 +37,7 @@ def material_parameters(
     return _reply(doc, f"{name}.{model}.sampling.json", download)
 
 
-@router.post("/importance-sampling")
+@router.post("/importance-sampling", responses=errors(*BODY_ERRORS, 503))
 def latent_parameters(
     body: ImportanceIn, catalog: CatalogDep, importance: ImportanceDep, download: bool = False
 ) -> JSONResponse:

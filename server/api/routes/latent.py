@@ -7,12 +7,14 @@ from fastapi import APIRouter
 
 from server.api.deps import LatentDep, SettingsDep
 from server.api.schemas import (
+    BODY_ERRORS,
     DecodeIn,
     DecodeOut,
     GenerateIn,
     GenerateOut,
     InterpolateIn,
     InterpolateOut,
+    errors,
 )
 from server.services.errors import Invalid
 from server.services.latent import check_latent
@@ -21,7 +23,7 @@ from training.formats import nbrdf_json
 router = APIRouter(tags=["latent space"])
 
 
-@router.post("/decode")
+@router.post("/decode", responses=errors(*BODY_ERRORS, 503))
 def decode(body: DecodeIn, latent: LatentDep, physical_check: bool = True) -> DecodeOut:
     """Latent (32 numbers) -> a .nbrdf.json document and flags (out of distribution,
     non-physical, clamped). ``physical_check=false`` skips the energy check (directional albedo
@@ -32,7 +34,7 @@ def decode(body: DecodeIn, latent: LatentDep, physical_check: bool = True) -> De
     return DecodeOut(nbrdf=nbrdf_json.to_document(w), flags=flags)
 
 
-@router.post("/interpolate")
+@router.post("/interpolate", responses=errors(*BODY_ERRORS, 404, 503))
 def interpolate(body: InterpolateIn, latent: LatentDep, settings: SettingsDep) -> InterpolateOut:
     """Between two materials (name or latent), in latent space (decoded) or weight space."""
     ts = body.t if isinstance(body.t, list) else [body.t]
@@ -48,7 +50,7 @@ def interpolate(body: InterpolateIn, latent: LatentDep, settings: SettingsDep) -
     )
 
 
-@router.post("/generate")
+@router.post("/generate", responses=errors(*BODY_ERRORS, 404, 503))
 def generate(body: GenerateIn, latent: LatentDep, settings: SettingsDep) -> GenerateOut:
     """New materials sampled from the Gaussian fitted to the library's training latents."""
     if body.n > settings.max_batch:

@@ -7,8 +7,9 @@ from urllib.parse import quote
 from fastapi import APIRouter
 
 from server.api.deps import CatalogDep, LatentDep, StoreDep
-from server.api.schemas import SavedList, SavedOut, SaveIn
-from server.services.errors import Conflict, Invalid
+from server.api.params import NamePath
+from server.api.schemas import BODY_ERRORS, SavedList, SavedOut, SaveIn, errors
+from server.services.errors import Conflict, Invalid, quoted
 from server.services.latent import check_latent
 from server.services.saved import SavedMaterial
 from training.formats import nbrdf_json
@@ -28,7 +29,7 @@ def saved_out(s: SavedMaterial) -> SavedOut:
     )
 
 
-@router.post("/library", status_code=201)
+@router.post("/library", status_code=201, responses=errors(*BODY_ERRORS, 409, 503))
 def save(body: SaveIn, catalog: CatalogDep, latent: LatentDep, store: StoreDep) -> SavedOut:
     """Store a user-made material from exactly one of ``latent`` or ``weights``."""
     try:
@@ -38,7 +39,7 @@ def save(body: SaveIn, catalog: CatalogDep, latent: LatentDep, store: StoreDep) 
     if (body.latent is None) == (body.weights is None):
         raise Invalid("give exactly one of latent or weights")
     if name in catalog.builtin_names():
-        raise Conflict(f"{name!r} is a built-in material; choose another name")
+        raise Conflict(f"{quoted(name)} is a built-in material; choose another name")
     z = None
     if body.latent is not None:
         z = check_latent(latent.bundle, body.latent)
@@ -64,12 +65,12 @@ def list_saved(store: StoreDep) -> SavedList:
     return SavedList(count=len(items), materials=items)
 
 
-@router.get("/library/{name}")
-def get_saved(name: str, store: StoreDep) -> SavedOut:
+@router.get("/library/{name}", responses=errors(404, 422))
+def get_saved(name: NamePath, store: StoreDep) -> SavedOut:
     return saved_out(store.get(name))
 
 
-@router.delete("/library/{name}")
-def delete_saved(name: str, store: StoreDep) -> dict:
+@router.delete("/library/{name}", responses=errors(404, 422))
+def delete_saved(name: NamePath, store: StoreDep) -> dict:
     store.delete(name)
     return {"deleted": name}

@@ -15,13 +15,15 @@ import math
 import re
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import FileResponse
 
 from server.api.deps import CatalogDep
-from server.services.errors import Invalid, NotFound
+from server.api.params import Decimal, Digits, NamePath
+from server.api.schemas import errors
+from server.services.errors import Invalid, NotFound, quoted
 from training.lod import COSTS_PATH, GL_PATH, RESULTS, TABLE_PATH
 from training.lod.selector import (
     COST_MODELS,
@@ -47,6 +49,12 @@ CHARTS = (
     ("stability_analytic.png", "Stability: analytic fits over random starts"),
     ("stability_numerics.png", "Stability: float32 / float16 against float64"),
 )
+Lighting = Literal["all", "directional", "environment"]
+"""``training.lod.selector.LIGHTING_CHOICES``"""
+CostModel = Literal["cold", "warm"]
+"""``training.lod.selector.COST_MODELS``"""
+MAX_PIXELS = 16384
+"""largest ``pixels`` (``training.lod.selector.check_request``)"""
 _FILE = re.compile(r"^[A-Za-z0-9_.-]{1,100}\.(png|json)$")
 _cache: dict[str, tuple[float, dict]] = {}
 _lock = threading.Lock()
@@ -79,16 +87,24 @@ def _json(path: Path) -> dict | None:
     return doc
 
 
-@router.get("/materials/{name}/lod")
+@router.get("/materials/{name}/lod", responses=errors(404, 422))
 def material_lod(
-    name: str,
+    name: NamePath,
     catalog: CatalogDep,
     results: ResultsDep,
-    pixels: Annotated[int, Query(description="on-screen size of the object, pixels")] = 64,
-    budget: Annotated[float, Query(description="largest allowed SSIM loss (1 - SSIM)")] = 0.005,
-    lighting: Annotated[str, Query(description=" | ".join(LIGHTING_CHOICES))] = "all",
+    pixels: Annotated[
+        int,
+        Query(ge=1, le=MAX_PIXELS, description="on-screen size of the object, pixels"),
+        Digits,
+    ] = 64,
+    budget: Annotated[
+        float,
+        Query(ge=0, le=1, allow_inf_nan=False, description="largest allowed SSIM loss (1 - SSIM)"),
+        Decimal,
+    ] = 0.005,
+    lighting: Annotated[Lighting, Query(description=" | ".join(LIGHTING_CHOICES))] = "all",
     cost_model: Annotated[
-        str,
+        CostModel,
         Query(
             description="measured GL costs the candidates are ordered by: "
             + " | ".join(COST_MODELS)
@@ -157,7 +173,7 @@ def benchmarks(results: ResultsDep) -> dict:
 @router.get("/benchmarks/files/{file}", include_in_schema=False)
 def benchmark_file(file: str, results: ResultsDep) -> FileResponse:
     if not _FILE.match(file) or file.startswith("."):
-        raise Invalid(f"bad file name {file!r} (letters, digits, _.- ; .png or .json)")
+        raise Invalid(f"bad file name {quoted(file)} (letters, digits, _.- ; .png or .json)")
     path = results / file
     if not path.is_file():
         raise NotFound(f"no benchmark result {file!r}")

@@ -9,7 +9,8 @@ from fastapi import APIRouter, Query, Response
 from fastapi.responses import JSONResponse
 
 from server.api.deps import CatalogDep
-from server.api.schemas import MaterialOut, MaterialsOut
+from server.api.params import NamePath
+from server.api.schemas import MaterialOut, MaterialsOut, errors
 from server.services.catalog import Entry
 from training.formats import browser_bin, keras_h5, mitsuba_npy, nbrdf_json
 
@@ -47,17 +48,20 @@ def list_materials(catalog: CatalogDep) -> MaterialsOut:
     return MaterialsOut(count=len(items), source=catalog.source, materials=items)
 
 
-@router.get("/materials/{name}")
-def get_material(name: str, catalog: CatalogDep) -> MaterialOut:
+@router.get("/materials/{name}", responses=errors(404, 422))
+def get_material(name: NamePath, catalog: CatalogDep) -> MaterialOut:
     return material_out(catalog.entry(name))
 
 
 @router.get(
     "/materials/{name}/weights",
-    responses={200: {"content": {m: {} for m, _ in WEIGHT_FORMATS.values()}}},
+    responses={
+        200: {"content": {m: {} for m, _ in WEIGHT_FORMATS.values()}},
+        **errors(404, 422, 503),
+    },
 )
 def get_weights(
-    name: str,
+    name: NamePath,
     catalog: CatalogDep,
     format: Literal["json", "bin", "npy", "h5"] = Query("json"),
 ) -> Response:

@@ -19,10 +19,19 @@ from fastapi import APIRouter, Query, Response
 from starlette.concurrency import run_in_threadpool
 
 from server.api.deps import CatalogDep, LatentDep, RenderDep, SettingsDep
-from server.api.schemas import RenderIn
+from server.api.params import Decimal, Digits
+from server.api.schemas import (
+    BODY_ERRORS,
+    NAME_CHARS,
+    NAME_EXAMPLE,
+    NAME_PATTERN,
+    RenderIn,
+    errors,
+    setting,
+)
 from server.render.gl import GGXParams, RenderParams
 from server.render.service import encode_npy, encode_png
-from server.services.errors import Invalid
+from server.services.errors import Invalid, quoted
 from server.services.latent import check_latent
 from server.settings import Settings
 from training.analytic import GGX, parse_spec
@@ -51,9 +60,11 @@ def ggx_params(spec: str) -> GGXParams:
     try:
         brdf = parse_spec(spec)
     except ValueError as e:
-        raise Invalid(str(e)) from None
+        raise Invalid(f"analytic={quoted(spec)}: {e}") from None
     if not isinstance(brdf, GGX):
-        raise Invalid(f"the GL renderer draws analytic ggx only, got {brdf.model}")
+        raise Invalid(
+            f"analytic={quoted(spec)}: the GL renderer draws analytic ggx only, got {brdf.model}"
+        )
     return GGXParams(alpha=brdf.alpha, kd=tuple(brdf.kd), ks=tuple(brdf.ks))
 
 
@@ -77,10 +88,28 @@ def reply(img, fmt: str, name: str) -> Response:
     return Response(encode_png(img), media_type="image/png")
 
 
-Size = Annotated[int, Query(ge=1, description="image edge in pixels")]
-Theta = Annotated[float, Query(ge=0, le=180, allow_inf_nan=False, description="degrees")]
-Phi = Annotated[float, Query(ge=-360, le=360, allow_inf_nan=False, description="degrees")]
-Exposure = Annotated[float, Query(ge=0, le=1e6, allow_inf_nan=False)]
+Size = Annotated[
+    int,
+    Query(
+        ge=1,
+        description="image edge in pixels, at most NBRDF_MAX_RENDER_SIZE",
+        json_schema_extra=setting("max_render_size"),
+    ),
+    Digits,
+]
+Theta = Annotated[float, Query(ge=0, le=180, allow_inf_nan=False, description="degrees"), Decimal]
+Phi = Annotated[float, Query(ge=-360, le=360, allow_inf_nan=False, description="degrees"), Decimal]
+Exposure = Annotated[float, Query(ge=0, le=1e6, allow_inf_nan=False), Decimal]
+Material = Annotated[
+    str | None,
+    Query(
+        min_length=1,
+        max_length=NAME_CHARS,
+        pattern=NAME_PATTERN,
+        description="a material name",
+        examples=[NAME_EXAMPLE],
+    ),
+]
 
 
 async def _weights(catalog, name: str) -> NetworkWeights:
@@ -88,12 +117,12 @@ async def _weights(catalog, name: str) -> NetworkWeights:
     return w if w is not None else await run_in_threadpool(catalog.weights, name)
 
 
-@router.get("/render", responses=IMAGE, response_class=Response)
+@router.get("/render", responses={**IMAGE, **errors(404, 422, 503)}, response_class=Response)
 async def render_get(
     catalog: CatalogDep,
     renders: RenderDep,
     settings: SettingsDep,
-    material: str | None = None,
+    material: Material = None,
     analytic: Annotated[str | None, Query(description="e.g. ggx:alpha=0.1,kd=0.5,ks=0.04")] = None,
     size: Size = 256,
     light_theta: Theta = 45.0,
@@ -115,7 +144,9 @@ async def render_get(
     return reply(img, format, material)
 
 
-@router.post("/render", responses=IMAGE, response_class=Response)
+@router.post(
+    "/render", responses={**IMAGE, **errors(*BODY_ERRORS, 404, 503)}, response_class=Response
+)
 async def render_post(
     body: RenderIn,
     catalog: CatalogDep,

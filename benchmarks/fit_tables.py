@@ -1,4 +1,4 @@
-"""Markdown tables for docs/benchmarks.md ("## Fitting") from benchmarks/results/fit_*.json.
+"""Markdown tables for docs/results.md ("## Fitting") from benchmarks/results/fit_*.json.
 
 .venv/bin/python benchmarks/fit_tables.py
 """
@@ -147,10 +147,14 @@ def simple(name: str) -> None:
         print()
 
 
-if __name__ == "__main__":
+def main() -> None:
     accuracy()
     sampling_seeds()
     speed()
     for n in ("fit_merl.json", "fit_batch.json"):
         simple(n)
     sizes()
+
+
+if __name__ == "__main__":
+    main()

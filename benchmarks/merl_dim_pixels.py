@@ -130,9 +130,9 @@ def main() -> None:
 
     import torch
 
+    from benchmarks.fitting.merl import tabulate
     from training.evaluate import image_metrics, render_views
     from training.evaluate.protocol import ProtocolConfig
-    from training.fit.bench_merl import tabulate
     from training.fit.config import FitConfig
     from training.fit.run import dim_rule, sets_for
     from training.fit.train import fit_sets

@@ -25,11 +25,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-from training.fit.bench_merl import DEFAULT_MERL, TEACHERS, teacher_path
+from benchmarks.fitting.merl import DEFAULT_MERL, TEACHERS, teacher_path
 
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 PROXY_10 = DEFAULT_MERL[:10]
-"""the 10 materials of the MERL-proxy runs in docs/benchmarks.md"""
+"""the 10 materials of the MERL-proxy runs in docs/results.md"""
 
 
 class _ReciprocalMean:

@@ -1,4 +1,4 @@
-"""Do the RGL training sets depend on the process that builds them? (docs/benchmarks.md,
+"""Do the RGL training sets depend on the process that builds them? (docs/results.md,
 "Process-dependent RGL values").
 
 Builds the default training sets (800,000 Rusinkiewicz pairs, seed 0) of the 5 RGL measurements

@@ -1,6 +1,7 @@
 """Interleaved A/B of server settings on the warm 256 px render (a benchmark, not a test).
 
-Starts one real uvicorn per setting (``server.bench.Server``, render cache off), warms each
+Starts one real uvicorn per setting (``benchmarks.server_load.Server``, render cache off),
+warms each
 with the same 16 library materials (two renders each: the second bakes), then alternates short
 lean-client loads (8 clients) between them, reversing the order every round, so both see the
 same moments of this shared machine. Per round: p50 / p99, requests per second and the server
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import httpx
 
-from server.bench import Server, run_load
+from benchmarks.server_load import Server, run_load
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

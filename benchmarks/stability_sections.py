@@ -40,7 +40,7 @@ def autoencoder() -> None:
         + " The API flags latents "
         f"whose Mahalanobis distance exceeds {d['ood_mahalanobis']:.1f} (a threshold set from "
         "the training latents) as out of distribution and clamps non-physical ones towards the "
-        "training mean (`Bundle.flags`, `clamp_latents`). Details: docs/benchmarks.md, "
+        "training mean (`Bundle.flags`, `clamp_latents`). Details: docs/results.md, "
         "Autoencoder."
     )
     write_section(
@@ -70,7 +70,7 @@ def sampling() -> None:
         "polyethylene, delrin): cosine is near-optimal there and a half-vector lobe takes samples "
         "away from it; the defensive cosine share (>= 1 %) bounds the variance. Out-of-"
         "distribution latents drive the predictor to its clip bounds (valid, unbiased, arbitrary) "
-        "and are flagged. Details and per-material lists: docs/benchmarks.md, Importance sampling."
+        "and are flagged. Details and per-material lists: docs/results.md, Importance sampling."
     )
     write_section(
         RESULTS,
@@ -82,6 +82,10 @@ def sampling() -> None:
     )
 
 
-if __name__ == "__main__":
+def main() -> None:
     autoencoder()
     sampling()
+
+
+if __name__ == "__main__":
+    main()

@@ -3,8 +3,9 @@
 The lifespan loads everything once into ``app.state``: the released weights (when the data is
 fetched), the autoencoder bundle, the saved-materials database, the GL render service. Routes
 are under ``/api`` (wrong methods and unknown paths answered by ``server.api.methods``); the
-browser app (``web/``) at ``/``; the shared GLSL at ``/glsl/nbrdf_mlp.glsl``; the golden vectors
-at ``/golden/golden_vectors.json``; docs at ``/docs``.
+browser app (``web/``) at ``/``; the shared GLSL (``training.glsl.SHARED``: the MLP, the sphere
+frame, GGX, the sky) at ``/glsl/<name>``, e.g. ``/glsl/nbrdf_mlp.glsl``; the golden vectors at
+``/golden/golden_vectors.json``; docs at ``/docs``.
 """
 
 from __future__ import annotations
@@ -116,6 +117,13 @@ async def lifespan(app: FastAPI):
         log.info('{"event": "shutdown", "database": "closed"}')
 
 
+def _glsl_source(path):
+    def glsl_source() -> FileResponse:
+        return FileResponse(path, media_type="text/plain; charset=utf-8")
+
+    return glsl_source
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     _configure_logging()
@@ -131,9 +139,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for module in (health, materials, latent, embedding, importance, render, library, lod):
         app.include_router(module.router, prefix="/api")
 
-    @app.get("/glsl/nbrdf_mlp.glsl", include_in_schema=False)
-    def glsl_source() -> FileResponse:
-        return FileResponse(glsl.GLSL_PATH, media_type="text/plain; charset=utf-8")
+    for name in glsl.SHARED:  # /glsl/nbrdf_mlp.glsl, /glsl/sphere_frame.glsl, ...
+        app.add_api_route(
+            f"/glsl/{name}", _glsl_source(glsl.shared_path(name)), include_in_schema=False
+        )
 
     @app.get("/golden/golden_vectors.json", include_in_schema=False)
     def golden_vectors() -> FileResponse:

@@ -12,7 +12,7 @@ from pathlib import Path
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-REPO = Path(__file__).resolve().parents[1]
+from training.paths import WEB_DIR
 
 
 def _default_data_dir() -> Path:
@@ -32,7 +32,7 @@ class Settings(BaseSettings):
     """load the released weights from ``data_dir`` when present (False: bundle only)"""
     db_path: Path | None = None
     """SQLite file of user-saved materials; None = ``data_dir/saved_materials.sqlite3``"""
-    web_dir: Path = REPO / "web"
+    web_dir: Path = WEB_DIR
     """static browser app served at ``/``"""
     max_render_size: int = Field(1024, ge=8, le=4096)
     """largest render edge in pixels; bigger requests get 422"""

@@ -1,4 +1,5 @@
-"""Shared fixtures: the read-only shared data, a fetched data dir, released weights."""
+"""Shared fixtures: the read-only shared data, a fetched data dir, released weights, a real
+``nbrdf serve`` on a free loopback port (``live_server``)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import zipfile
 from pathlib import Path
 
 import pytest
+
+from tests.support import LiveServer
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = Path(os.environ.get("NBRDF_SHARED_DATA", REPO.parent / "shared" / "data"))
@@ -42,3 +45,18 @@ def blue_acrylic(released_dir):
     from training.formats import keras_h5
 
     return keras_h5.read(released_dir / "blue-acrylic.h5")
+
+
+@pytest.fixture
+def live_server(tmp_path):
+    """Factory: ``live_server(db_path=None, **env)`` -> started LiveServer; all stopped after."""
+    started: list[LiveServer] = []
+
+    def start(db_path: Path | None = None, **env: str) -> LiveServer:
+        srv = LiveServer(db_path or tmp_path / "saved.sqlite3", tmp_path / "server.log", **env)
+        started.append(srv)
+        return srv
+
+    yield start
+    for srv in started:
+        srv.stop()

@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-import training
+from training.latent_stats import latent_precision, mahalanobis_distance
+from training.paths import BUNDLE_DIR
 from training.weights import NetworkWeights
 
-BUNDLE_DIR = Path(training.__file__).parent / "default_bundle"
 REQUIRED_FILES = ("manifest.json", "autoencoder.pt", "materials.json", "split.json")
 OOD_MAHALANOBIS = 9.0
 """default out-of-distribution threshold on the Mahalanobis distance to the training latents;
@@ -198,26 +198,6 @@ class Bundle:
                 rec["latent"] = clamped[0][k].tolist()
             out.append(rec)
         return out
-
-
-def latent_precision(cov: np.ndarray) -> np.ndarray:
-    """Pseudo-inverse of the covariance regularised by 1e-6 of its mean variance."""
-    cov = np.asarray(cov, np.float64)
-    return np.linalg.pinv(cov + 1e-6 * np.eye(len(cov)) * np.trace(cov) / len(cov))
-
-
-def mahalanobis_distance(
-    latents: np.ndarray,
-    mean: np.ndarray,
-    cov: np.ndarray | None = None,
-    precision: np.ndarray | None = None,
-) -> np.ndarray:
-    """(K, d) -> (K,) Mahalanobis distance, covariance regularised by 1e-6 of its mean
-    variance (the same as ``training.autoencoder.refine.whitening``); ``precision``:
-    ``latent_precision(cov)`` already computed (then ``cov`` is not needed)."""
-    prec = latent_precision(cov) if precision is None else precision
-    d = np.asarray(latents, np.float64) - np.asarray(mean, np.float64)
-    return np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", d, prec, d), 0.0))
 
 
 def clamp_latents(bundle: Bundle, latents: np.ndarray, steps: int = 12) -> tuple[np.ndarray, list]:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
 from importlib.metadata import entry_points
 
@@ -25,6 +24,15 @@ COMMAND_MODULES = [
 ]
 
 
+LAB_COMMANDS = {
+    "bench-fit": "fitting benchmarks (a checkout's benchmarks/: python -m benchmarks fit)",
+    "bench-server": "server load test and render ratios (python -m benchmarks server)",
+    "bench-gl": "moderngl cost of the LOD candidates (python -m benchmarks gl)",
+    "bench-webgl": "WebGL2 frame times in headless Chromium (python -m benchmarks webgl)",
+}
+"""commands that run the lab's code (``benchmarks``, in a checkout, not installed)"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="nbrdf",
@@ -33,68 +41,43 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    for name, what in LAB_COMMANDS.items():
+        sub.add_parser(name, help=what, add_help=False)
     for ep in entry_points(group="nbrdf.commands"):
         ep.load()(sub)
     return parser
 
 
+def run_lab(command: str, argv: list[str]) -> int:
+    """Run a ``LAB_COMMANDS`` command through ``python -m benchmarks`` of this checkout."""
+    from training.paths import REPO
+
+    if not (REPO / "benchmarks" / "__main__.py").is_file():
+        print(f"nbrdf {command}: error: needs the checkout's benchmarks/ ({REPO})", file=sys.stderr)
+        return 1
+    if str(REPO) not in sys.path:
+        sys.path.insert(0, str(REPO))
+    from benchmarks.__main__ import NBRDF_COMMANDS
+    from benchmarks.__main__ import main as benchmarks_main
+
+    return benchmarks_main([NBRDF_COMMANDS[command], *argv])
+
+
 def main(argv: list[str] | None = None) -> int:
+    args_given = sys.argv[1:] if argv is None else list(argv)
+    if args_given and args_given[0] in LAB_COMMANDS:
+        from training.commands import guarded
+
+        return guarded(args_given[0], lambda: run_lab(args_given[0], args_given[1:]))
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(args_given)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    from training.commands import format_command
+    from training.commands import format_command, guarded
 
-    args.command_line = format_command(sys.argv[1:] if argv is None else argv)
-
-    try:
-        return int(args.func(args) or 0)
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # the reader went away (| head): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 141
-    except Exception as e:  # one line for the user; NBRDF_DEBUG=1 shows the traceback
-        if os.environ.get("NBRDF_DEBUG"):
-            raise
-        print(f"nbrdf {args.command}: error: {error_line(e)}", file=sys.stderr)
-        return 1
-
-
-PATH_LIMIT = 200
-"""longest path an error line quotes in full"""
-
-
-PATH_LIMIT = 200
-"""longest path an error line quotes in full"""
-
-
-def error_line(e: BaseException) -> str:
-    """The one line the CLI prints for an exception: the message of the project's own errors
-    and of bad input; path and reason of a file-system error; type and message otherwise,
-    marked as an internal error."""
-    from training.formats import FormatError
-    from training.formats.errors import OutputError
-    from training.messages import quoted
-    from training.weights import WeightsError
-
-    if isinstance(e, FormatError | WeightsError | OutputError | ValueError):
-        text = str(e)
-    elif isinstance(e, KeyError):
-        text = str(e.args[0]) if e.args else "missing key"
-    elif isinstance(e, OSError):
-        name = str(e.filename or "")
-        where = f"{name if len(name) <= PATH_LIMIT else quoted(name, PATH_LIMIT)}: " if name else ""
-        text = f"{where}{e.strerror or e}"
-    elif isinstance(e, RecursionError):
-        text = "input nested too deeply"
-    elif isinstance(e, MemoryError):
-        text = "out of memory"
-    else:
-        text = f"internal error ({type(e).__name__}: {e}); NBRDF_DEBUG=1 shows where"
-    return " ".join(text.split()) or type(e).__name__
+    args.command_line = format_command(args_given)
+    return guarded(args.command, lambda: args.func(args))
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from training.formats.errors import atomic_write_bytes
+from training.paths import default_data_dir
 
 PRETRAINED_DIR = "nbrdf-pretrained"
 RGL_DIR = "rgl-measured"
@@ -145,14 +146,6 @@ MANIFEST: tuple[DataFile, ...] = (
         658960,
     ),
 )
-
-
-def default_data_dir() -> Path:
-    """``$NBRDF_DATA_DIR`` if set, else ``<repo root>/data`` (the parent of ``training``)."""
-    env = os.environ.get("NBRDF_DATA_DIR")
-    if env:
-        return Path(env).expanduser()
-    return Path(__file__).resolve().parents[1] / "data"
 
 
 @dataclass

@@ -16,13 +16,13 @@ Each incidence theta_i has one fixed rule a ~ sum_j w_j f_r(wi, wo_j), built onc
   there) are dropped.
 
 Why: the lobes put samples where glossy NBRDFs have their energy (near the mirror direction),
-which the 4096 jittered cosine-weighted directions of the previous estimator
+which the 4096 jittered cosine-weighted directions of the plain cosine estimator
 (``training.autoencoder.albedo``) miss, and the lattice spreads the cosine set more evenly than
-jittered strata. Measured against ``REFERENCE_RULES`` (``python -m training.energy``; numbers in
+jittered strata. Measured against ``REFERENCE_RULES`` (``python -m benchmarks energy``; numbers in
 docs/server.md), with 44% of the network evaluations: max |a - a_ref| over incidences and
-channels, worst material, 0.0093 over the 159 released library materials (previous 0.59) and
-0.0008 over the bundle's decoded materials (previous 0.026); median 0.0003 / 0.00015 (previous
-0.011 / 0.0003). On some diffuse materials the previous estimator was closer, by at most 0.0006.
+channels, worst material, 0.0093 over the 159 released library materials (cosine estimator
+0.59) and 0.0008 over the bundle's decoded materials (0.026); median 0.0003 / 0.00015 (0.011 /
+0.0003). On some diffuse materials the cosine estimator is closer, by at most 0.0006.
 The check flags a material non-physical when its weights or albedo are NaN/Inf, an albedo is
 negative, or one exceeds 1 + ``ALBEDO_TOLERANCE``.
 """
@@ -198,7 +198,7 @@ reference of the accuracy measurement, and its own error estimate (their differe
 
 def accuracy(flat: np.ndarray, hidden: tuple[int, ...] = (21, 21)) -> dict:
     """Max |a - a_ref| over incidences and channels per material, for this module's rule and
-    for the previous estimator (4096 cosine-weighted directions, torch), against the mean of
+    for the cosine estimator (4096 cosine-weighted directions, torch), against the mean of
     the two ``REFERENCE_RULES``; also the references' difference."""
     from training.autoencoder.albedo import directional_albedo as previous
 
@@ -220,44 +220,3 @@ def accuracy(flat: np.ndarray, hidden: tuple[int, ...] = (21, 21)) -> dict:
         "previous_4096_cosine": err(previous(flat, ALBEDO_THETAS_DEG, hidden=hidden)),
         "reference_max_albedo": ref.max(axis=(1, 2)),
     }
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m training.energy [--out PATH]``: the accuracy table of the docs, over the
-    released library (when fetched) and the default bundle's decoded materials."""
-    import argparse
-    import json
-    from pathlib import Path
-
-    from training.bundle import load_bundle
-    from training.library import Library
-
-    ap = argparse.ArgumentParser(prog="python -m training.energy", description=main.__doc__)
-    ap.add_argument("--out", type=Path, default=Path("benchmarks/results/energy_check.json"))
-    args = ap.parse_args(argv)
-    sets = {}
-    lib = Library()
-    if len(lib):
-        names = lib.names()
-        sets["library"] = (names, np.stack([lib.load(n).flat() for n in names]))
-    bundle = load_bundle()
-    latents = np.stack([m.latent for m in bundle.materials])
-    sets["decoded"] = ([m.name for m in bundle.materials], bundle.decode(latents))
-    result = {"command": "python -m training.energy", "rule": [list(c) for c in RULE]}
-    for key, (names, flat) in sets.items():
-        acc = accuracy(flat)
-        result[key] = {"names": names, **{k: np.round(v, 7).tolist() for k, v in acc.items()}}
-        for k, v in acc.items():
-            print(f"{key:8s} {k:24s} max {v.max():.5f} ({names[int(np.argmax(v))]}) "
-                  f"median {np.median(v):.6f}")  # fmt: skip
-        new, old = acc["this_rule"], acc["previous_4096_cosine"]
-        print(f"{key:8s} previous closer on {int((old < new).sum())} of {len(new)}, "
-              f"by at most {float((new - old).max()):.5f}")  # fmt: skip
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result) + "\n")
-    print(f"wrote {args.out}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

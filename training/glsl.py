@@ -1,7 +1,13 @@
-"""The shared GLSL source of the MLP forward pass and its uniform-block packing (numpy only).
+"""The shared GLSL sources (``training/glsl/``) and the MLP's uniform-block packing (numpy only).
 
-``training/glsl/nbrdf_mlp.glsl`` has no ``#version`` line: ``source(target)`` prepends
-``#version 330`` (moderngl) or ``#version 300 es`` + ``precision highp float;`` (WebGL2).
+Every file of ``training/glsl/`` is used as is by both the server (moderngl) and the browser
+(WebGL2, which fetches it from ``/glsl/<name>``): ``nbrdf_mlp.glsl`` (the MLP forward pass),
+``sphere_frame.glsl`` (the sphere image's per-pixel shading frame), ``ggx.glsl`` (GGX
+microfacets: the analytic BRDF, visible-normal sampling and its pdf) and ``sky.glsl`` (the
+procedural environment). ``SHARED`` names them; ``shared_source(name)`` reads one.
+
+The files have no ``#version`` line: ``header(target)`` gives ``#version 330`` (moderngl) or
+``#version 300 es`` + ``precision highp float;`` (WebGL2).
 ``pack_ubo(weights)`` lays out the weights for the ``NBRDFWeights`` std140 block, as described
 in the GLSL file's header: hidden widths padded to multiples of 4, mat4 blocks column-major
 with column c, row r = W[4 o + r][4 i + c]. The browser does the same in ``web/gl/pack.js``.
@@ -23,19 +29,39 @@ import operator
 import re
 from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
 from training.weights import NetworkWeights
 
-GLSL_PATH = Path(__file__).with_name("glsl") / "nbrdf_mlp.glsl"
+GLSL_DIR = Path(__file__).with_name("glsl")
+GLSL_PATH = GLSL_DIR / "nbrdf_mlp.glsl"
+SHARED = ("nbrdf_mlp.glsl", "sphere_frame.glsl", "ggx.glsl", "sky.glsl")
+"""the shared GLSL files, by name in ``GLSL_DIR`` (what the server serves at ``/glsl/<name>``)"""
+
+
+def shared_path(name: str) -> Path:
+    """The path of the shared GLSL file ``name`` (one of ``SHARED``); KeyError for others."""
+    if name not in SHARED:
+        raise KeyError(f"no shared GLSL file {name!r} (one of {', '.join(SHARED)})")
+    return GLSL_DIR / name
+
+
+def shared_source(name: str) -> str:
+    """The text of the shared GLSL file ``name`` (one of ``SHARED``)."""
+    return shared_path(name).read_text()
 
 
 def mlp_source() -> str:
     return GLSL_PATH.read_text()
 
 
-def header(target: str, hidden: tuple[int, ...] = (21, 21)) -> str:
+Target = Literal["gl330", "webgl2"]
+"""a GLSL dialect: desktop GL 3.3 (moderngl) or WebGL2 (GLSL ES 3.00)"""
+
+
+def header(target: Target, hidden: tuple[int, ...] = (21, 21)) -> str:
     """Version line (and precision for WebGL2) plus the block-count defines for ``hidden``."""
     if len(hidden) != 2:
         raise ValueError(f"the GLSL forward pass has two hidden layers, got hidden {hidden}")

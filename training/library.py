@@ -73,7 +73,7 @@ class Library:
 
     def __init__(self, data_dir: str | os.PathLike | None = None):
         if data_dir is None:
-            from training.data import default_data_dir
+            from training.paths import default_data_dir
 
             data_dir = default_data_dir()
         self.data_dir = Path(data_dir)

@@ -1,5 +1,5 @@
 // @ts-check
-/** The server's HTTP API (issue 6), with errors that carry the server's message. */
+/** The server's HTTP API, with errors that carry the server's message. */
 import { parseBin, fromDocument } from "./gl/pack.js";
 
 /** @typedef {import("./gl/pack.js").Nbrdf} Nbrdf */

@@ -53,7 +53,7 @@ function syncUrl() {
 
 /** URL_DELAY_MS after the last call, syncUrl once: a slider drag changes the state on every
  * input event, and each history.replaceState delayed the slider's next preview (timed in the
- * page on SwiftShader, docs/benchmarks.md, Web), so the URL follows once the slider rests. */
+ * page on SwiftShader, docs/results.md, Web), so the URL follows once the slider rests. */
 const URL_DELAY_MS = 250;
 /** @type {ReturnType<typeof setTimeout> | undefined} */
 let urlTimer;

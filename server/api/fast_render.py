@@ -7,24 +7,26 @@ It answers as the route does (the route's own helpers on the same parsed values:
 renderer call, image, bytes and headers; ``tests/server/test_render.py`` compares the two),
 and only requests whose every parameter it parses the way the route's validation accepts:
 each known parameter at most once, no other parameter, plain decimal numbers within the
-route's bounds, ``format`` png or npy, the size within ``NBRDF_MAX_RENDER_SIZE``, a built-in
-material whose weights are loaded (``Catalog.loaded_weights``) and that the GL renderer
-takes, a GL context. Anything else (and any error while rendering) goes to the app
-unchanged, where the route validates it and answers or rejects it as always.
+route's bounds (``server.api.render_limits``, shared with the route), ``format`` png or npy,
+the size within ``NBRDF_MAX_RENDER_SIZE``, a built-in material whose weights are loaded
+(``Catalog.loaded_weights``) and that the GL renderer takes, a GL context. Anything else (and
+any error while rendering) goes to the app unchanged, where the route validates it and answers
+or rejects it as always.
 ``NBRDF_RENDER_FAST_PATH=false`` turns it off.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from urllib.parse import parse_qsl
 
+from server.api.render_limits import BOUNDS, DEFAULT_FORMAT, DEFAULTS, FORMATS, MIN_SIZE
 from server.render.gl import RenderParams
 
 _INT = re.compile(r"[1-9][0-9]{0,5}")
 _FLOAT = re.compile(r"-?[0-9]{1,7}(\.[0-9]{1,12})?")
-_BOUNDS = {"light_theta": (0.0, 180.0), "light_phi": (-360.0, 360.0), "exposure": (0.0, 1e6)}
-_DEFAULTS = {"size": 256, "light_theta": 45.0, "light_phi": 0.0, "exposure": 1.0}
+_DEFAULTS = dataclasses.asdict(DEFAULTS)
 _KEYS = {"material", "analytic", "format", *_DEFAULTS}
 
 
@@ -40,15 +42,15 @@ def parse(query: bytes, max_size: int) -> tuple[str | None, str | None, RenderPa
         if not _INT.fullmatch(q["size"]):
             return None
         values["size"] = int(q["size"])
-    if values["size"] > max_size:  # the default too: the route rejects it over the limit
+    if not MIN_SIZE <= values["size"] <= max_size:  # the default too: the route rejects it
         return None
-    for key, (lo, hi) in _BOUNDS.items():
+    for key, (lo, hi) in BOUNDS.items():
         if key in q:
             if not _FLOAT.fullmatch(q[key]) or not lo <= float(q[key]) <= hi:
                 return None
             values[key] = float(q[key])
-    fmt = q.get("format", "png")
-    if fmt not in ("png", "npy"):
+    fmt = q.get("format", DEFAULT_FORMAT)
+    if fmt not in FORMATS:
         return None
     return q.get("material"), q.get("analytic"), RenderParams(**values), fmt
 

@@ -14,6 +14,16 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
+from server.api.render_limits import (
+    DEFAULT_FORMAT,
+    DEFAULTS,
+    EXPOSURE,
+    LIGHT_PHI_DEG,
+    LIGHT_THETA_DEG,
+    MIN_SIZE,
+    Format,
+)
+
 LATENT_DIM = 32
 """values in a latent (the bundle's ``latent_dim``; ``check_latent`` checks the loaded one)"""
 LATENT_BOUND = 1e30
@@ -231,11 +241,17 @@ class RenderIn(Strict):
     latent: Latent | None = None
     weights: NbrdfDocument | None = None
     material: MaterialName | None = None
-    size: Int = Field(256, ge=1, json_schema_extra=setting("max_render_size"))
-    light_theta: Annotated[float, Field(ge=0, le=180, allow_inf_nan=False)] = 45.0
-    light_phi: Annotated[float, Field(ge=-360, le=360, allow_inf_nan=False)] = 0.0
-    exposure: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 1.0
-    format: Literal["png", "npy"] = "png"
+    size: Int = Field(DEFAULTS.size, ge=MIN_SIZE, json_schema_extra=setting("max_render_size"))
+    light_theta: Annotated[
+        float, Field(ge=LIGHT_THETA_DEG[0], le=LIGHT_THETA_DEG[1], allow_inf_nan=False)
+    ] = DEFAULTS.light_theta
+    light_phi: Annotated[
+        float, Field(ge=LIGHT_PHI_DEG[0], le=LIGHT_PHI_DEG[1], allow_inf_nan=False)
+    ] = DEFAULTS.light_phi
+    exposure: Annotated[float, Field(ge=EXPOSURE[0], le=EXPOSURE[1], allow_inf_nan=False)] = (
+        DEFAULTS.exposure
+    )
+    format: Format = DEFAULT_FORMAT
 
 
 class ImportanceIn(Strict):

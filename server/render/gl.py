@@ -44,6 +44,7 @@ import os
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -75,6 +76,8 @@ class GGXParams:
     ks: tuple[float, float, float] = (0.04, 0.04, 0.04)
 
 
+Program = Literal["auto", "uniform", "baked"]
+"""the program an NBRDF is drawn with: "auto" (the cache policy), or one forced"""
 BAKED_PROGRAMS = 64
 """baked (per-material) programs kept, LRU"""
 BAKE_AFTER_PIXELS = 256 * 256
@@ -86,13 +89,13 @@ SEEN_MATERIALS = 4096
 def default_rasterizer_threads(cpus: int | None = None) -> int | None:
     """llvmpipe rasterizer threads for the server: 0 (each frame rasterised in the GL thread
     itself, inside ``glFinish`` without the GIL) on machines with at most 2 CPUs, None (Mesa's
-    default, one per CPU) on bigger ones. Measured on 2 shared cores (docs/benchmarks.md,
-    Server; ``benchmarks/server_ab.py``), 8 concurrent warm 256 px renders, interleaved rounds:
-    0 threads gave 10 to 22 % more requests per second and 13 to 23 % less server CPU per
-    request than 2 (the frame no longer shares the 2 cores with 2 more threads it is handed to
-    and waited for). One request at a time, and cold (uniform-block) renders, are slower with 0
-    (512 px: 19 ms against 12 ms). Bigger machines are not measured, so Mesa's default stays
-    there."""
+    default, one per CPU) on bigger ones. Measured on 2 shared cores (docs/results.md,
+    Server; ``python -m benchmarks server-ab``), 8 concurrent warm 256 px renders,
+    interleaved rounds: 0 threads gave 10 to 22 % more requests per second and 13 to 23 % less
+    server CPU per request than 2 (the frame does not share the 2 cores with 2 more threads it
+    is handed to and waited for). One request at a time, and cold (uniform-block) renders, are
+    slower with 0 (512 px: 19 ms against 12 ms). Bigger machines are not measured, so Mesa's
+    default stays there."""
     cpus = os.cpu_count() if cpus is None else cpus
     return 0 if cpus is not None and cpus <= 2 else None
 
@@ -203,7 +206,7 @@ class GLRenderer:
         self,
         weights: NetworkWeights,
         params: RenderParams,
-        program: str = "auto",
+        program: Program = "auto",
         display: bool = False,
     ) -> np.ndarray:
         """(size, size, 3) float32 linear radiance of the NBRDF sphere, or with ``display`` its
@@ -229,7 +232,7 @@ class GLRenderer:
             prog["anisotropic"].value = bool(weights.anisotropic)
         return self._draw(prog, vao, params, display)
 
-    def _choose(self, key: str, pixels: int) -> str:
+    def _choose(self, key: str, pixels: int) -> Program:
         """The cache policy: "baked" when the material's program is cached or it has drawn
         ``bake_after_pixels`` with the uniform block, else "uniform" (and count the pixels)."""
         if key in self._baked:

@@ -18,7 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from server.render.gl import BAKE_AFTER_PIXELS, BAKED_PROGRAMS, GGXParams, GLRenderer, RenderParams
+from server.render.gl import (
+    BAKE_AFTER_PIXELS,
+    BAKED_PROGRAMS,
+    GGXParams,
+    GLRenderer,
+    Program,
+    RenderParams,
+)
 from server.services.errors import Unavailable
 from training.weights import NetworkWeights
 
@@ -173,7 +180,7 @@ class RenderService:
         return img
 
     def renderer_call(
-        self, weights: NetworkWeights, params: RenderParams, program: str = "auto"
+        self, weights: NetworkWeights, params: RenderParams, program: Program = "auto"
     ) -> np.ndarray:
         """Uncached NBRDF render on the GL thread (benchmarks, tests); ``program`` as in
         ``GLRenderer.render_nbrdf``."""

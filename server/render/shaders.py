@@ -1,19 +1,19 @@
 """GLSL of the sphere render: one fragment per pixel, the same frame as ``training.render``.
 
-Image frame (``training/render.py``): pixel (row i, column j) of a size x size image has
-x = (j + 0.5) / size * 2 - 1, y = 1 - (i + 0.5) / size * 2. In GL, gl_FragCoord = (j + 0.5,
-size - 1 - i + 0.5), so x = gl_FragCoord.x / size * 2 - 1 and y = gl_FragCoord.y / size * 2 - 1;
-the read-back rows (bottom first) are flipped to put row 0 at the top.
-Shading frame: n = (x, y, sqrt(1 - r^2)), t = normalize(X - (X.n) n) with X = +x (+y where
-|n.x| > 1 - 1e-6), b = n x t; local w = (w.t, w.b, w.n). Camera +z; light l from the uniform.
+The image and shading frame are the shared ``training/glsl/sphere_frame.glsl`` (the browser's
+too): pixel (row i, column j) of a size x size image at x = (j + 0.5) / size * 2 - 1,
+y = 1 - (i + 0.5) / size * 2, which is gl_FragCoord.xy / size * 2 - 1 in GL, so the read-back
+rows (bottom first) are flipped to put row 0 at the top; n = (x, y, sqrt(1 - r^2)), t, b from
+``sphere_frame``, local w = (w.t, w.b, w.n). Camera +z; light l from the uniform.
 Output: linear radiance L = f_r(wi, wo) max(wi.z, 0) * exposure in an RGBA32F target, 0
 outside; or, with the ``display`` uniform set, the PNG's display value
 round(255 clip(L, 0, 1)^(1/2.2)) / 255 (``DISPLAY_MAP``, the GLSL of
 ``server.render.service.to_display_u8``) for an RGBA8 target, read back as 8-bit RGB.
 
 The material is a function ``vec3 material_fr(vec3 wi, vec3 wo)``: the NBRDF from the one
-shared GLSL source (``training.glsl``) or analytic GGX (``training.analytic.ggx_fr``), so the
-NBRDF/GGX timing compares only the BRDF evaluation.
+shared GLSL source (``training.glsl``) or analytic GGX (``ggx_fr`` of the shared
+``training/glsl/ggx.glsl``, ``training.analytic.ggx_fr``), so the NBRDF/GGX timing compares
+only the BRDF evaluation.
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ vec3 display_map(vec3 L) {
 """
 
 SPHERE_MAIN = (
-    DISPLAY_MAP
+    glsl.shared_source("sphere_frame.glsl")
+    + DISPLAY_MAP
     + """
 uniform float size;        // image edge in pixels
 uniform vec3 light_dir;    // world, unit, towards the light
@@ -43,21 +44,17 @@ uniform float exposure;
 uniform bool display;      // false: linear radiance (RGBA32F); true: display values (RGBA8)
 out vec4 color;
 void main() {
-    vec2 p = gl_FragCoord.xy / size * 2.0 - 1.0;
-    float r2 = dot(p, p);
-    if (r2 >= 1.0) { color = vec4(0.0); return; }
-    vec3 n = vec3(p, sqrt(1.0 - r2));
-    vec3 X = abs(n.x) > 1.0 - 1e-6 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
-    vec3 t = normalize(X - dot(X, n) * n);
-    vec3 b = cross(n, t);
-    vec3 wi = vec3(dot(light_dir, t), dot(light_dir, b), dot(light_dir, n));
-    vec3 wo = vec3(t.z, b.z, n.z);  // view direction +z in the local frame
+    vec3 n, t, b;
+    if (!sphere_frame(size, n, t, b)) { color = vec4(0.0); return; }
+    vec3 wi = to_local(light_dir, n, t, b);
+    vec3 wo = to_local(vec3(0.0, 0.0, 1.0), n, t, b);  // view direction +z in the local frame
     if (wi.z <= 0.0) { color = vec4(0.0, 0.0, 0.0, 1.0); return; }
     vec3 L = material_fr(wi, wo) * wi.z * exposure;
     color = vec4(display ? display_map(L) : L, 1.0);
 }
 """
 )
+"""the sphere pass after a ``material_fr``: the shared frame, ``display_map`` and ``main``"""
 
 NBRDF_MATERIAL = """
 uniform bool anisotropic;
@@ -68,20 +65,9 @@ GGX_MATERIAL = """
 uniform float alpha;
 uniform vec3 kd;
 uniform vec3 ks;
-const float PI = 3.14159265358979;
-// training.analytic.ggx_fr: kd / pi + D G2 / (4 cos_i cos_o) F (height-correlated Smith)
-vec3 material_fr(vec3 wi, vec3 wo) {
-    if (wi.z <= 0.0 || wo.z <= 0.0) return vec3(0.0);
-    vec3 s = wi + wo;
-    vec3 h = length(s) > 1e-7 ? normalize(s) : vec3(0.0, 0.0, 1.0);
-    float ci = clamp(wi.z, 1e-12, 1.0), co = clamp(wo.z, 1e-12, 1.0), a2 = alpha * alpha;
-    float vis = 0.5 / (co * sqrt(ci * ci * (1.0 - a2) + a2) + ci * sqrt(co * co * (1.0 - a2) + a2));
-    float tt = h.z * h.z * (a2 - 1.0) + 1.0;
-    float d = h.z > 0.0 ? a2 / (PI * tt * tt) : 0.0;
-    vec3 f = ks + (1.0 - ks) * pow(1.0 - clamp(dot(wi, h), 0.0, 1.0), 5.0);
-    return kd / PI + d * vis * f;
-}
+vec3 material_fr(vec3 wi, vec3 wo) { return ggx_fr(wi, wo, alpha, kd, ks); }
 """
+"""the analytic material, after the shared ``ggx.glsl``"""
 
 
 DISPLAY_TEST_MAIN = """
@@ -122,7 +108,8 @@ def nbrdf_fragment(hidden: tuple[int, ...], baked: bytes | None = None) -> str:
 
 
 def ggx_fragment() -> str:
-    return glsl.header("gl330") + GGX_MATERIAL + SPHERE_MAIN
+    """The analytic GGX sphere (``ggx_fr`` of the shared ``ggx.glsl``)."""
+    return glsl.header("gl330") + glsl.shared_source("ggx.glsl") + GGX_MATERIAL + SPHERE_MAIN
 
 
 def display_fragment() -> str:

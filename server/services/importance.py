@@ -1,4 +1,4 @@
-"""Importance-sampling parameters (issue 5 section 5 schema) from
+"""Importance-sampling parameters (the ``training.importance.schema`` document) from
 ``training.importance.sampling_parameters``: fitted labels for library materials, the
 latent -> parameters predictor otherwise. Missing labels / predictor files answer 503."""
 

@@ -36,7 +36,7 @@ CREATE TABLE IF NOT EXISTS saved_materials (
 class SavedMaterial:
     name: str
     created: float
-    """seconds since the epoch (UTC)"""
+    """seconds since the Unix epoch"""
     weights: NetworkWeights
     latent: np.ndarray | None
     """(latent_dim,) float32 when saved from a latent"""

@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+from training import glsl
+
 
 def test_health_reports_what_is_loaded(client):
     r = client.get("/api/health")
@@ -20,6 +22,17 @@ def test_static_assets(client):
     assert r.status_code == 200
     assert "nbrdf_fr" in r.text
     assert not any(line.startswith("#version") for line in r.text.splitlines())
+    for name, fn in [
+        ("sphere_frame.glsl", "sphere_frame"),
+        ("ggx.glsl", "ggx_fr"),
+        ("sky.glsl", "environment"),
+    ]:
+        r = client.get(f"/glsl/{name}")
+        assert r.status_code == 200
+        assert r.text == glsl.shared_source(name)
+        assert fn in r.text
+        assert not any(line.startswith("#version") for line in r.text.splitlines())
+    assert client.get("/glsl/nope.glsl").status_code == 404
     r = client.get("/golden/golden_vectors.json")
     assert r.status_code == 200
     assert len(r.json()["cases"]) == 300

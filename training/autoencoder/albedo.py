@@ -3,7 +3,7 @@
 Directional albedo a(wi) = integral over the upper hemisphere of f_r(wi, wo) cos(theta_o)
 d wo, estimated with a fixed (seeded, deterministic) set of cosine-weighted directions:
 a = pi * mean_k f_r(wi, wo_k). Kept for the bundle's display colours (albedo at normal
-incidence) and as the "previous" estimator that ``training.energy.accuracy`` compares with.
+incidence) and as the cosine estimator that ``training.energy.accuracy`` compares with.
 The physical-plausibility check (``Bundle.flags``, ``nbrdf ae-stability``) is
 ``training.energy.physical_check``: its quadrature is far more accurate on glossy materials.
 """

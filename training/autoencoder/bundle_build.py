@@ -21,8 +21,9 @@ from training.autoencoder.albedo import directional_albedo
 from training.autoencoder.data import SPLIT_FILE, load_data
 from training.autoencoder.refine import latent_prior, refine_config_for, refine_latents
 from training.autoencoder.train import decode_numpy, encode_numpy, load_model
-from training.bundle import mahalanobis_distance, sha256_file
+from training.bundle import sha256_file
 from training.embedding import material_maps, plot_maps
+from training.latent_stats import mahalanobis_distance
 
 REFERENCE_MATERIALS = ("blue-acrylic", "gold-metallic-paint", "white-fabric")
 REFERENCE_SIZE = 32
@@ -97,7 +98,8 @@ def build_bundle(
     for stale in out_dir.glob("*.tmp"):
         stale.unlink()
     shutil.copyfile(model_path, out_dir / "autoencoder.pt")
-    shutil.copyfile(SPLIT_FILE, out_dir / "split.json")
+    if not (out_dir / "split.json").exists() or not (out_dir / "split.json").samefile(SPLIT_FILE):
+        shutil.copyfile(SPLIT_FILE, out_dir / "split.json")
     rows = [
         {
             "name": n,
@@ -142,7 +144,7 @@ def build_bundle(
         )
         for n in names
     }
-    inputs["splits/merl_ae_split.json"] = sha256_file(SPLIT_FILE)
+    inputs["split.json"] = sha256_file(SPLIT_FILE)
     files = {
         p.name: sha256_file(p)
         for p in sorted(out_dir.iterdir())

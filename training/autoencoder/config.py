@@ -20,7 +20,7 @@ class AEConfig:
     """'probes' (default): the encoder reads the network's log f_r at ``n_probes`` fixed
     direction pairs (``training.autoencoder.model``), which does not depend on how the
     released networks' hidden units happen to be arranged; 'weights': the standardised weights
-    themselves (the paper; measured: test SSIM 0.85 against 0.98, docs/benchmarks.md)"""
+    themselves (the paper; test SSIM 0.85 against 0.98: docs/results.md, Autoencoder)"""
     n_probes: int = 512
     """direction pairs of the 'probes' encoder input"""
     nbrdf_hidden: tuple[int, ...] = (21, 21)
@@ -49,7 +49,7 @@ class AEConfig:
     a window of a ``highlight_patch_render_size`` px render around the mirror highlight
     (``training.autoencoder.metrics.LitPixelLoss``), so the loss sees lobes narrower than a
     64 px pixel. Without it no decoded network has a Blinn-Phong exponent above about 475
-    (``benchmarks/is_decoded_labels.py``; docs/benchmarks.md, section Autoencoder)"""
+    (``python -m benchmarks is-decoded-labels``; docs/results.md, Autoencoder)"""
     highlight_patch_render_size: int = 512
     """sphere image side of the render the highlight patch is cut from"""
     highlight_patch_weight: float = 0.1

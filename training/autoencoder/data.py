@@ -1,7 +1,7 @@
 """Training data of the autoencoder: the fixed MERL split, loading, RGB-permutation augmentation.
 
-The split is the committed file ``splits/merl_ae_split.json`` (80 train / 20 test MERL names,
-drawn once with ``make_split(seed=0)``); the default bundle carries a copy as ``split.json``.
+The split is the bundle's ``split.json`` (``training.paths.SPLIT_FILE``: 80 train / 20 test
+MERL names, drawn once with ``make_split(seed=0)``); a rebuilt bundle carries it along.
 """
 
 from __future__ import annotations
@@ -14,9 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from training.library import Library
+from training.paths import SPLIT_FILE
 
-REPO_SPLITS = Path(__file__).resolve().parents[2] / "splits"
-SPLIT_FILE = REPO_SPLITS / "merl_ae_split.json"
 PERMUTATIONS: list[tuple[int, int, int]] = list(itertools.permutations((0, 1, 2)))
 """the 6 RGB orders; (0, 1, 2) (identity) first"""
 

@@ -1,6 +1,6 @@
 """Sphere renders for the image loss and the image metrics of the AE / PCA comparison.
 
-Evaluation protocol (documented in ``docs/benchmarks.md``, section Autoencoder): each material
+Evaluation protocol (``docs/evaluation.md``; figures in ``docs/results.md``): each material
 is rendered with ``training.render.render_directional`` on a 64 x 64 sphere, directional
 light at theta_l = 45 deg (phi_l = 0), exposure 1; the reference is the render of the
 original released NBRDF. Images are display-tonemapped (``to_display``: clip to [0, 1], gamma

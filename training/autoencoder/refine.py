@@ -60,7 +60,7 @@ class RefineConfig:
 
 def whitening(mean: np.ndarray, cov: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
     """(W, W_inv) float32 with u = (z - mean) @ W whitened and z = mean + u @ W_inv; the same
-    regularised covariance as ``training.bundle.mahalanobis_distance``, so |u| is that
+    regularised covariance as ``training.latent_stats.mahalanobis_distance``, so |u| is that
     distance."""
     cov = np.asarray(cov, np.float64)
     d = len(cov)
@@ -154,7 +154,7 @@ def latent_prior(
     """Encoder latents of the training networks (``data``: ``training.autoencoder.data.AEData``;
     the RGB permutations and extra databases as the model was trained) -> their distribution."""
     from training.autoencoder.train import encode_numpy
-    from training.bundle import mahalanobis_distance
+    from training.latent_stats import mahalanobis_distance
 
     aug = data.augmented(data.train_names(extra_data), permutations)
     z = encode_numpy(model, aug).astype(np.float64)

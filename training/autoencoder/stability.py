@@ -1,4 +1,4 @@
-"""Stability of the decoder outside the training hull (issue 4, section 9).
+"""Stability of the decoder outside the training hull.
 
 Two probes on a ``training.bundle.Bundle``:
 

@@ -53,7 +53,9 @@ from typing import Any
 import numpy as np
 
 from training.baselines.pairs import pair_subset
+from training.brdf import BRDF
 from training.conventions import half_diff_vectors, spherical_to_vector
+from training.loss import eq1_error, eq1_residual
 
 HALF_PI = math.pi / 2
 LUMA = np.array([0.2126, 0.7152, 0.0722])
@@ -162,7 +164,7 @@ def extract_ndf(
     return d, lam, used
 
 
-def retro_slice(brdf: Any, n_bins: int = 90, azimuths: int = 4) -> np.ndarray:
+def retro_slice(brdf: BRDF, n_bins: int = 90, azimuths: int = 4) -> np.ndarray:
     """(n_bins, 3) f_r(k, k) of ``brdf`` at theta_k = ``ndf_nodes``, mean over ``azimuths``.
 
     The last node (theta = pi/2) is taken as 0. ValueError on NaN/Inf or negative values.
@@ -297,7 +299,7 @@ def _fit_linear(
         row = w.copy()
         for _ in range(irls + 1):
             sol = _nnls_normal(a * row[:, None], f[:, c] * row)
-            r = np.abs(np.log1p((a @ sol) * cos) - np.log1p(f[:, c] * cos))
+            r = eq1_error(a @ sol, f[:, c], cos)
             row = w / np.sqrt(np.maximum(r, 1e-4))
         kd[c], fres[:, c] = sol[0], sol[1:]
     if used.any() and not used.all():
@@ -308,11 +310,11 @@ def _fit_linear(
 
 
 def _eq1(model: DupuyBRDF, wi: np.ndarray, wo: np.ndarray, cos: np.ndarray, target) -> float:
-    return float(np.mean(np.abs(np.log1p(model.fr(wi, wo) * cos[:, None]) - target)))
+    return float(np.mean(eq1_residual(model.fr(wi, wo), cos[:, None], target)))
 
 
 def fit_dupuy(
-    brdf: Any,
+    brdf: BRDF,
     train: Any,
     n: int = 20_000,
     n_bins: int = 90,

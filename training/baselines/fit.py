@@ -12,6 +12,7 @@ import torch
 
 from training.baselines.models import BASELINES, Baseline
 from training.fit.dataset import TrainingSet
+from training.loss import eq1_residual
 
 
 @dataclass
@@ -36,7 +37,7 @@ class FittedBaseline:
 
 def _loss(model: Baseline, raw: dict, wi, wo, cos, target) -> torch.Tensor:
     f = model.fr(wi, wo, raw)
-    return (torch.log1p(f * cos) - target).abs().mean()
+    return eq1_residual(f, cos, target).mean()
 
 
 def adam_from_start(

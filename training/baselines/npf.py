@@ -40,6 +40,7 @@ import numpy as np
 
 from training.baselines.pairs import pair_subset
 from training.conventions import half_diff_vectors
+from training.loss import eq1_error, eq1_residual
 
 HALF_PI = math.pi / 2
 FACTORS = ("d", "f", "g")
@@ -171,7 +172,7 @@ def _solve(a, y, x_old, n: int, smooth: float, damping: float) -> np.ndarray:
 
 
 def _eq1(model: NPFBRDF, wi: np.ndarray, wo: np.ndarray, cos: np.ndarray, target) -> float:
-    return float(np.mean(np.abs(np.log1p(model.fr(wi, wo) * cos[:, None]) - target)))
+    return float(np.mean(eq1_residual(model.fr(wi, wo), cos[:, None], target)))
 
 
 def fit_npf(
@@ -215,7 +216,7 @@ def fit_npf(
         return xc[0] / math.pi + v["d"] * v["f"] * v["gi"] * v["go"] / den, v
 
     def loss(pred: np.ndarray, c: int) -> float:
-        return float(np.mean(np.abs(np.log1p(np.maximum(pred, 0.0) * cos) - target[:, c])))
+        return float(np.mean(eq1_residual(np.maximum(pred, 0.0), cos, target[:, c])))
 
     for c in range(3):
         y = f_true[:, c]
@@ -232,7 +233,7 @@ def fit_npf(
         damping = 1e-3
         for it in range(iterations):
             # IRLS weight towards the L1 form of Eq. 1, from the current residual
-            r = np.abs(np.log1p(np.maximum(pred, 0.0) * cos) - np.log1p(y * cos))
+            r = eq1_error(np.maximum(pred, 0.0), y, cos)
             row = w / np.sqrt(np.maximum(r, 1e-4))
             p_old = v["d"] * v["f"] * v["gi"] * v["go"] / den
             # D F Gi Go ~ sum over the four factors of (new factor) (old others) - 3 (old)

@@ -1,5 +1,6 @@
 """Autoencoder commands: ``train-ae``, ``bundle``, ``bench-ae``, ``ae-interp``, ``ae-maps``,
-``ae-stability``. Results go to ``benchmarks/results/`` (JSON + PNG)."""
+``ae-stability``. Results (JSON + PNG) go to ``--results`` (default
+``training.paths.default_results_dir()``)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ import json
 from pathlib import Path
 
 from training.commands import command_line
+from training.paths import default_results_dir
 
-RESULTS = Path("benchmarks/results")
 DEFAULT_RUN = Path("runs/autoencoder")
 
 
@@ -98,26 +99,26 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="train-ae report to include (time, loss curves)",
     )
     e.add_argument("--data-dir", type=Path, default=None)
-    e.add_argument("--results", type=Path, default=RESULTS)
+    e.add_argument("--results", type=Path, default=default_results_dir())
     e.set_defaults(func=cmd_bench)
 
     i = sub.add_parser("ae-interp", help="latent vs direct interpolation strips + smoothness")
     i.add_argument("--steps", type=int, default=9)
     i.add_argument("--data-dir", type=Path, default=None)
     i.add_argument("--bundle-dir", type=Path, default=None)
-    i.add_argument("--results", type=Path, default=RESULTS)
+    i.add_argument("--results", type=Path, default=default_results_dir())
     i.set_defaults(func=cmd_interp)
 
     m = sub.add_parser("ae-maps", help="t-SNE and PCA maps of the library latents")
     m.add_argument("--seed", type=int, default=0)
     m.add_argument("--bundle-dir", type=Path, default=None)
-    m.add_argument("--results", type=Path, default=RESULTS)
+    m.add_argument("--results", type=Path, default=default_results_dir())
     m.set_defaults(func=cmd_maps)
 
     s = sub.add_parser("ae-stability", help="decode extrapolations / Gaussian latents, flag")
     s.add_argument("--n", type=int, default=100, help="Gaussian latents per sigma")
     s.add_argument("--bundle-dir", type=Path, default=None)
-    s.add_argument("--results", type=Path, default=RESULTS)
+    s.add_argument("--results", type=Path, default=default_results_dir())
     s.set_defaults(func=cmd_stability)
 
 
@@ -187,7 +188,7 @@ def _build(model: Path, bundle_dir: Path | None, args, report: dict | None) -> N
         seed=args.seed or 0,
         command=command_line(args),
         report=report,
-        figures_dir=RESULTS,
+        figures_dir=default_results_dir(),
     )
     size = sum(p.stat().st_size for p in Path(out).iterdir() if p.is_file())
     print(f"bundle {out}: {manifest['n_materials']} materials, {size / 1e6:.2f} MB")

@@ -9,9 +9,8 @@ import argparse
 from pathlib import Path
 
 from training.commands import command_line
-from training.lod import COSTS_PATH, GL_PATH, RESULTS, TABLE_PATH, WEIGHTS_PATH
-
-REPO = Path(__file__).resolve().parents[2]
+from training.lod import COSTS_PATH, GL_PATH, TABLE_PATH, WEIGHTS_PATH
+from training.paths import LOD_DIR
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,19 +45,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.set_defaults(func=cmd_table)
 
     b = sub.add_parser("bench", help="regenerate the speed/accuracy and LOD charts (JSON + PNG)")
-    b.add_argument("--results", type=Path, default=RESULTS)
+    b.add_argument(
+        "--results",
+        type=Path,
+        default=LOD_DIR,
+        help="folder of the table, costs and charts (default: the shipped training/default_lod, "
+        "whose manifest.json is updated)",
+    )
     b.add_argument("--table", type=Path, default=None, help="default: RESULTS/lod_table.json")
     b.add_argument("--run", action="store_true", help="re-measure torch CPU evaluations/s first")
     b.add_argument(
         "--stability",
-        action="store_true",
-        help="also measure stability sections a (grazing) and b (analytic starts)",
-    )
-    b.add_argument(
-        "--docs",
         type=Path,
         default=None,
-        help="rewrite this file's speed/LOD section (e.g. docs/benchmarks.md)",
+        metavar="DIR",
+        help="also measure stability sections a (grazing) and b (analytic starts) into DIR",
+    )
+    b.add_argument(
+        "--gallery-from",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="copy the benchmark page's other charts (size sweep, stability) from DIR",
     )
     b.add_argument("--data-dir", type=Path, default=None)
     b.set_defaults(func=cmd_bench)
@@ -111,6 +119,7 @@ def cmd_table(args) -> int:
         doc = build_aniso([m.name for m in todo], cfg, args.out, args.weights, command_line(args))
     else:
         doc = build(todo, cfg, args.out, args.weights, command_line(args), args.data_dir)
+    _record(Path(args.out).parent, [args.out, args.weights], command_line(args))
     print(f"wrote {args.out} ({len(doc['materials'])} materials) and {args.weights}")
     print("timing (s):", doc["runs"][-1]["timing_s"])
     return 0
@@ -138,15 +147,34 @@ def cmd_bench(args) -> int:
     written = charts.write_all(table, costs, gl, res, args.data_dir)
     written += aniso.write(table, costs, gl, res)
     written += savings.write(table, costs, gl, res, args.data_dir)
-    if args.docs:
-        from training.lod.docs import update_section
-
-        update_section(args.docs, table, costs, gl, res)
-        written.append(args.docs)
     if args.stability:
         from training.lod import stability
 
-        written += stability.write_sections(res, args.data_dir, table)
+        written += stability.write_sections(args.stability, args.data_dir, table)
+    if args.gallery_from:
+        written += _copy_gallery(args.gallery_from, res)
+    _record(res, written, command_line(args))
     for p in written:
         print("wrote", p)
     return 0
+
+
+def _record(folder: Path, written: list[Path], command: str) -> None:
+    """Update the manifest when ``folder`` is the shipped LOD data."""
+    if Path(folder).resolve() == LOD_DIR.resolve():
+        from training.lod import manifest
+
+        manifest.update(LOD_DIR, written, command)
+
+
+def _copy_gallery(source: Path, res: Path) -> list[Path]:
+    """Copy the gallery charts that ``nbrdf bench`` does not draw itself from ``source``."""
+    from training.formats.errors import atomic_write_bytes
+    from training.lod import GALLERY
+
+    drawn_here = ("speed_accuracy", "lod_")
+    return [
+        atomic_write_bytes(res / name, (source / name).read_bytes())
+        for name, _ in GALLERY
+        if not name.startswith(drawn_here) and (source / name).is_file()
+    ]

@@ -59,6 +59,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     vec.add_argument("-o", "--output", type=Path, default=None)
     vec.set_defaults(func=cmd_vectors)
 
+    sch = sub.add_parser("schemas", help="write (or --check) the JSON Schemas of the documents")
+    sch.add_argument(
+        "-o", "--output", type=Path, default=None, help="folder (default: the repo's docs/schemas)"
+    )
+    sch.add_argument("--check", action="store_true", help="fail if the files there differ")
+    sch.set_defaults(func=cmd_schemas)
+
 
 def _data_dir(args) -> Path:
     from training.data import default_data_dir
@@ -195,4 +202,27 @@ def cmd_vectors(args) -> int:
 
     atomic_write_text(path, text)
     print(f"wrote {path}")
+    return 0
+
+
+def cmd_schemas(args) -> int:
+    from training.formats.errors import atomic_write_text
+    from training.formats.json_schema import SCHEMAS, dumps
+    from training.paths import REPO
+
+    folder = args.output or REPO / "docs" / "schemas"
+    stale = []
+    for name, build in SCHEMAS.items():
+        path, text = folder / name, dumps(build())
+        if args.check:
+            if not path.is_file() or path.read_text() != text:
+                stale.append(name)
+        else:
+            atomic_write_text(path, text)
+            print(f"wrote {path}")
+    if stale:
+        print(f"{folder}: out of date: {', '.join(stale)} (run 'nbrdf schemas')", file=sys.stderr)
+        return 1
+    if args.check:
+        print(f"{folder}: up to date")
     return 0

@@ -7,11 +7,14 @@ import json
 import sys
 from pathlib import Path
 
+from training.paths import default_results_dir
+
 
 def _bundle_dir() -> Path:
-    import training
 
-    return Path(training.__file__).parent / "default_bundle"
+    from training.paths import BUNDLE_DIR
+
+    return BUNDLE_DIR
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="default: training/default_bundle/importance_sampling.pt",
     )
-    tr.add_argument("--report", type=Path, default=Path("benchmarks/results/is_predictor.json"))
+    tr.add_argument("--report", type=Path, default=default_results_dir() / "is_predictor.json")
     tr.add_argument("--epochs", type=int, default=None)
     tr.add_argument("--seed", type=int, default=0)
     tr.add_argument(
@@ -65,7 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     cv.add_argument("--max-spp", type=int, default=1024)
     cv.add_argument("--ref-spp", type=int, default=4096)
     cv.add_argument("--materials", nargs="*", default=None, help="default: the 20 test materials")
-    cv.add_argument("--out-dir", type=Path, default=Path("benchmarks/results"))
+    cv.add_argument("--out-dir", type=Path, default=default_results_dir())
     cv.add_argument("--seed", type=int, default=0)
     cv.add_argument(
         "--methods",

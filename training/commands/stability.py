@@ -1,4 +1,5 @@
-"""``nbrdf stability numerics`` (issue 9, section e) and ``nbrdf stability report``."""
+"""``nbrdf stability numerics`` (float32/float16 against float64) and ``nbrdf stability report``
+(assembles ``docs/stability.md`` from the section files)."""
 
 from __future__ import annotations
 
@@ -6,8 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-RESULTS = REPO / "benchmarks" / "results"
+from training.paths import REPO, default_results_dir
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,10 +15,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     s = p.add_subparsers(dest="stability_command", metavar="SUBCOMMAND", required=True)
     num = s.add_parser("numerics", help="float32/float16 vs float64 evaluation of every material")
     num.add_argument("--data-dir", type=Path, default=None)
-    num.add_argument("--results", type=Path, default=RESULTS)
+    num.add_argument("--results", type=Path, default=default_results_dir())
     num.set_defaults(func=cmd_numerics)
     rep = s.add_parser("report", help="assemble docs/stability.md from the section files")
-    rep.add_argument("--results", type=Path, default=RESULTS)
+    rep.add_argument("--results", type=Path, default=default_results_dir())
     rep.add_argument("-o", "--output", type=Path, default=REPO / "docs" / "stability.md")
     rep.set_defaults(func=cmd_report)
 

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from training.brdf import BRDF
+
 POLAR_THETAS_DEG = (0.0, 30.0, 60.0, 80.0)
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
@@ -22,7 +24,7 @@ def _agg():
     return plt
 
 
-def lobe(brdf: Any, theta_i_deg: float, n: int = 721) -> tuple[np.ndarray, np.ndarray]:
+def lobe(brdf: BRDF, theta_i_deg: float, n: int = 721) -> tuple[np.ndarray, np.ndarray]:
     """In the plane of incidence (wi at azimuth 0): theta_o (n,) radians in (-pi/2, pi/2)
     (negative = the mirror side) and luminance f_r cos(theta_i) (n,)."""
     ti = math.radians(theta_i_deg)

@@ -22,6 +22,9 @@ from typing import Any
 import numpy as np
 import torch
 
+from training.brdf import BRDF
+from training.loss import eq1_error
+
 
 @dataclass(frozen=True)
 class ProtocolConfig:
@@ -45,7 +48,7 @@ class ProtocolConfig:
         return out + (["env"] if self.environment else [])
 
 
-def torch_fr(brdf: Any):
+def torch_fr(brdf: BRDF):
     """numpy BRDF -> ``training.render`` FrFn (float64 tensors)."""
 
     def fr(wi: torch.Tensor, wo: torch.Tensor) -> torch.Tensor:
@@ -58,7 +61,7 @@ def torch_fr(brdf: Any):
     return fr
 
 
-def render_views(brdf: Any, cfg: ProtocolConfig) -> dict[str, np.ndarray]:
+def render_views(brdf: BRDF, cfg: ProtocolConfig) -> dict[str, np.ndarray]:
     """view name -> (size, size, 3) linear radiance."""
     from training.render import render_directional, render_environment, sphere_geometry
 
@@ -90,7 +93,7 @@ def image_metrics(model_img: np.ndarray, ref_img: np.ndarray) -> dict[str, float
     }
 
 
-def brdf_errors(model: Any, ref: Any, cfg: ProtocolConfig) -> dict[str, Any]:
+def brdf_errors(model: BRDF, ref: BRDF, cfg: ProtocolConfig) -> dict[str, Any]:
     """Eq. 1 on fresh Rusinkiewicz and hemisphere pairs, the latter binned by theta_i."""
     from training.fit.dataset import evaluate_source
     from training.fit.sampling import sample_directions
@@ -102,7 +105,7 @@ def brdf_errors(model: Any, ref: Any, cfg: ProtocolConfig) -> dict[str, Any]:
         f_ref, ok = evaluate_source(ref, wi, wo)
         f_mod = np.asarray(model.fr(wi[ok], wo[ok]), dtype=np.float64)
         wi, c = wi[ok], wi[ok, 2:3]
-        err = np.abs(np.log1p(f_ref[ok] * c) - np.log1p(f_mod * c)).mean(-1)  # (N,)
+        err = eq1_error(f_mod, f_ref[ok], c).mean(-1)  # (N,)
         out["log_l1" if sampling == "rusinkiewicz" else "log_l1_hemisphere"] = float(err.mean())
         if sampling == "hemisphere":
             theta_i = np.degrees(np.arccos(np.clip(wi[:, 2], -1, 1)))
@@ -121,7 +124,7 @@ def brdf_errors(model: Any, ref: Any, cfg: ProtocolConfig) -> dict[str, Any]:
 
 
 def evaluate(
-    model: Any, ref: Any, cfg: ProtocolConfig | None = None, ref_views: dict | None = None
+    model: BRDF, ref: BRDF, cfg: ProtocolConfig | None = None, ref_views: dict | None = None
 ) -> dict[str, Any]:
     """Full protocol; ``ref_views`` (from ``render_views``) skips re-rendering the reference."""
     cfg = cfg or ProtocolConfig()

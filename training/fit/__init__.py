@@ -21,7 +21,6 @@ _EXPORTS = {
     "fit_to_file": "training.fit.run",
     "report_path": "training.fit.outputs",
     "FitResult": "training.fit.train",
-    "eq1_loss": "training.fit.train",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -5,30 +5,35 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Literal, get_args
 
-SCHEDULES = ("constant", "onecycle", "cosine")
-INITS = ("torch", "glorot")
+if TYPE_CHECKING:  # training.fit.sampling imports numpy; this module stays light for the CLI
+    from training.fit.sampling import Sampling
+
+Schedule = Literal["constant", "onecycle", "cosine"]
+SCHEDULES: tuple[Schedule, ...] = get_args(Schedule)
+Init = Literal["torch", "glorot"]
+INITS: tuple[Init, ...] = get_args(Init)
 
 
 @dataclass
 class FitConfig:
-    sampling: str = "rusinkiewicz"
+    sampling: Sampling = "rusinkiewicz"
     """'rusinkiewicz' (uniform Rusinkiewicz angles, the paper's adaptive sampling; the default:
-    it has the best MAE, environment-lit SSIM, Eq. 1 loss and mean SSIM in
-    benchmarks/results/fit_accuracy.json, the last narrowly, 0.9898 vs 0.9891, and on 2 of the 5
-    materials: docs/benchmarks.md), 'hemisphere' (wi, wo uniform in solid angle: better
-    directionally lit SSIM, much worse under the environment) or 'mixed' (half of each)"""
+    it has the better MAE, environment-lit SSIM, Eq. 1 loss and mean SSIM over the five RGL
+    measurements at every seed measured, docs/results.md, Fitting), 'hemisphere' (wi, wo
+    uniform in solid angle: better directionally lit SSIM, worse under the environment) or
+    'mixed' (half of each)"""
     haze_eps: float | None = 1e-4
     """None: the loss is the paper's Eq. 1 alone. A value eps adds the "haze term"
     haze_weight * mean |log(eps + f_true cos) - log(eps + f_pred cos)|, which weighs relative
-    errors of dim values (the diffuse haze that decides SSIM after gamma 2.2) more. 1e-4 since
-    2026-12-21 (was 1e-3, and 1e-4 for dim materials only): SSIM is lost on values below 1e-4,
-    largely where the reference is exactly 0 (MERL proxy, docs/benchmarks.md)"""
+    errors of dim values (the diffuse haze that decides SSIM after gamma 2.2) more. eps 1e-4
+    reaches down to the values where SSIM is lost, largely where the reference is exactly 0
+    (docs/results.md, MERL-format proxy)"""
     haze_weight: float = 0.5
-    """weight of the haze term. 0.5 since 2026-12-22 (was 2.0, chosen with eps 1e-3; with eps
-    1e-4 the term is larger and crowded out the specular lobe: the two car paints' fits lost
-    the environment-lit SSIM to the released fits): docs/benchmarks.md, "Haze weight". Dim
-    materials keep ``dim_haze_weight``"""
+    """weight of the haze term. With eps 1e-4 a larger weight crowds out the specular lobe
+    (glossy fits lose environment-lit SSIM to the released fits): docs/results.md, "Haze
+    weight". Dim materials use ``dim_haze_weight``"""
     haze_start: float = 0.3
     """the haze term is off for this fraction of max_epochs (Eq. 1 alone first catches the
     specular peak), then ramps up linearly over the next 0.2; held-out always uses full weight"""
@@ -43,12 +48,11 @@ class FitConfig:
     max_epochs: int = 60
     """upper bound on passes over the training set"""
     batch_size: int = 8192
-    """pairs per optimiser step (a step of 8192 pairs costs about 4 times one of 512 here:
-    docs/benchmarks.md, Fitting speed)"""
+    """pairs per optimiser step (a step of 8192 pairs costs about 4 times one of 512 on 2 CPU
+    cores: docs/results.md, Fitting speed)"""
     lr: float = 1e-2
-    """Adam learning rate (the peak rate for 'onecycle'). 1e-2 since 2026-12-21 (was 2e-2 with
-    eps 1e-3 and no revival): with revival and eps 1e-4, 1e-2 beat 5e-3 on the RGL measurements
-    (9 of 10 fits, seeds 0 and 1) and 2e-2 on all 5 (docs/benchmarks.md, "One recipe for all")"""
+    """Adam learning rate (the peak rate for 'onecycle'). With revival and eps 1e-4, 1e-2 beat
+    5e-3 on the RGL measurements (9 of 10 fits, seeds 0 and 1) and 2e-2 on all 5"""
     dim_threshold: float | None = 2e-3
     """the dim-material rule of ``nbrdf fit`` / ``fit-batch``: when the median over the training
     pairs of f_true cos theta_i (mean of RGB) is below this, the fit uses ``dim_lr``,
@@ -58,26 +62,24 @@ class FitConfig:
     2.5e-3; RGL's measurements 2.8e-3 and up on Rusinkiewicz pairs, two car paints below it on
     hemisphere pairs) lose their dim diffuse haze at the bright materials' peak rate: at lr 1e-2, 16
     of the 18 dim MERL refits scored lower than at 5e-3 (chrome 0.9932 vs 0.9979,
-    color-changing-paint1 0.9873 vs 0.9987). None: off (the paper recipe, or an explicit ``--lr``).
-    The rule of 12-18 (lr 2e-2, eps 1e-3, no revival above the threshold) is ``lr=2e-2,
-    haze_eps=1e-3, haze_weight=2, revive_until=None``"""
+    color-changing-paint1 0.9873 vs 0.9987). None: off (the paper recipe, or an explicit ``--lr``)
+    """
     dim_lr: float = 5e-3
     """the peak learning rate of dim materials (see ``dim_threshold``)"""
     dim_revive_until: float | None = 0.8
-    """dim materials' ``revive_until`` (see ``dim_threshold``; today the same as
+    """dim materials' ``revive_until`` (see ``dim_threshold``; the default equals
     ``revive_until``). None: keep ``revive_until``"""
     dim_haze_eps: float | None = 1e-4
-    """dim materials' ``haze_eps`` when the haze term is on (see ``dim_threshold``; today the
-    same as ``haze_eps``). None: keep ``haze_eps``"""
+    """dim materials' ``haze_eps`` when the haze term is on (see ``dim_threshold``; the default
+    equals ``haze_eps``). None: keep ``haze_eps``"""
     dim_haze_weight: float | None = 2.0
     """dim materials' ``haze_weight`` (see ``dim_threshold``): their haze is the image, and at
     0.5 the near-mirrors chrome-steel and black-obsidian scored 0.003 to 0.006 lower in the MERL
     proxy. None: keep ``haze_weight``"""
     adam_beta2: float = 0.99
     """Adam's second-moment decay (beta1 stays 0.9); 0.99 rather than the usual 0.999 lets the
-    large-batch one-cycle recipe take its high peak rate (the beta2 sweep of
-    benchmarks/fit_recipe_sweep.py, docs/benchmarks.md, Fitting speed)"""
-    schedule: str = "onecycle"
+    large-batch one-cycle recipe take its high peak rate"""
+    schedule: Schedule = "onecycle"
     """learning-rate schedule over max_epochs: 'constant', 'onecycle' or 'cosine'"""
     patience: int | None = None
     """stop after this many epochs without a held-out improvement of min_delta (None: never)"""
@@ -87,23 +89,21 @@ class FitConfig:
     """stop as soon as the held-out loss is at or below this (for time-to-accuracy runs)"""
     time_limit: float | None = None
     """stop after this many seconds of training (None: no limit)"""
-    init: str = "glorot"
+    init: Init = "glorot"
     """weight init: 'torch' (Kaiming-uniform, nn.Linear default) or 'glorot' (Keras default,
     zero biases)"""
     straight_through: bool = True
-    """train through the output clamp (default since the size sweep; with the recipe of then,
-    the 5 RGL materials' 21x21 fits scored mean SSIM 0.982 with it against 0.976 without,
-    docs/benchmarks.md): the forward value stays max(exp(x) - 1, 0), but the gradient is that
-    of exp(x) - 1 everywhere, so an output channel whose pre-activation is negative on every
-    pair (dead at init or during training: zero gradient, stuck at f = 0) still learns. Small
-    networks need it: with seed 0 and the 'torch' init, the (w, w) networks of widths 4 to 16
-    start with an output channel dead on > 99 % of pairs"""
+    """train through the output clamp: the forward value stays max(exp(x) - 1, 0), but the
+    gradient is that of exp(x) - 1 everywhere, so an output channel whose pre-activation is
+    negative on every pair (dead at init or during training: zero gradient, stuck at f = 0)
+    still learns. Small networks need it: with seed 0 and the 'torch' init, the (w, w)
+    networks of widths 4 to 16 start with an output channel dead on > 99 % of pairs"""
     revive_until: float | None = 0.8
     """revive dead hidden units (``training.fit.revive``) after every epoch that ends within
     this fraction of max_epochs (None: never); a unit is dead when it is zero on all of the
-    first ``revive_probe`` held-out inputs. 0.8 since 2026-12-21 (was: dim materials only):
-    dark materials' fits lost up to 13 of the 21 second-layer units, or every unit over the
-    haze region, which then stayed a constant (black-obsidian, docs/benchmarks.md, MERL proxy)"""
+    first ``revive_probe`` held-out inputs. Without it, dark materials' fits lose up to 13 of
+    the 21 second-layer units, or every unit over the haze region, which then stays a constant
+    (black-obsidian in the MERL-format proxy)"""
     revive_dead_share: float | None = 0.01
     """with revival on, also re-draw one unit of a layer under which more than this share of
     the probe inputs finds every unit off (``training.fit.revive``; None: only dead units)"""

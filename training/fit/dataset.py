@@ -7,14 +7,15 @@ loss of a batch is one subtraction away. Everything is one contiguous float32 te
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import torch
 from torch import Tensor
 
+from training.brdf import BRDF
 from training.conventions import directions_to_angles, directions_to_network_input
-from training.fit.sampling import sample_directions
+from training.fit.sampling import Sampling, sample_directions
+from training.loss import eq1_target
 
 
 @dataclass
@@ -47,7 +48,7 @@ class TrainingSet:
         )
 
 
-def evaluate_source(brdf: Any, wi: np.ndarray, wo: np.ndarray, chunk: int = 1 << 18):
+def evaluate_source(brdf: BRDF, wi: np.ndarray, wo: np.ndarray, chunk: int = 1 << 18):
     """(N, 3) f_r of ``brdf`` and (N,) validity. Tabulated sources (MERL) mark unmeasured
     bins invalid; every other source is valid wherever it is finite."""
     f = np.empty((len(wi), 3))
@@ -64,9 +65,9 @@ def evaluate_source(brdf: Any, wi: np.ndarray, wo: np.ndarray, chunk: int = 1 <<
 
 
 def build_training_set(
-    brdf: Any,
+    brdf: BRDF,
     n: int,
-    sampling: str = "rusinkiewicz",
+    sampling: Sampling = "rusinkiewicz",
     seed: int = 0,
     anisotropic: bool = False,
     what: str = "source",
@@ -86,6 +87,6 @@ def build_training_set(
         raise ValueError(f"{what}: the BRDF is zero at every sampled direction pair")
     x = directions_to_network_input(wi, wo, anisotropic)
     cos_i = wi[:, 2:3]
-    target = np.log1p(f * cos_i)
+    target = eq1_target(f, cos_i)
     as32 = lambda a: torch.from_numpy(np.ascontiguousarray(a, dtype=np.float32))  # noqa: E731
     return TrainingSet(as32(x), as32(cos_i), as32(target), wi, wo)

@@ -1,8 +1,8 @@
 """Dead-unit revival. A hidden ReLU unit that is zero on every input gets no gradient and never
 comes back, and a region of inputs under which every unit of a layer is off leaves the network
 a constant there (no weight but the later biases gets a gradient from it). Dim MERL refits
-suffered both (black-obsidian's kept 8 to 18 of their 21 second-layer units, and the worst
-were a constant over all of theta_h > 15 deg: docs/benchmarks.md, MERL proxy).
+suffer both without revival (black-obsidian's keep 8 to 18 of their 21 second-layer units, and
+the worst are a constant over all of theta_h > 15 deg).
 ``revive_dead_units`` gives each dead unit fresh Glorot-uniform incoming weights and a bias
 that makes it fire on half of the probe inputs, zeroes its outgoing weights (so the output
 does not change at that moment) and clears Adam's moments of every weight it touched;

@@ -6,8 +6,8 @@ import json
 import os
 import platform
 import time
-from typing import Any
 
+from training.brdf import BRDF
 from training.fit.config import FitConfig
 from training.fit.dataset import build_training_set
 from training.fit.outputs import check_output, report_path
@@ -15,7 +15,7 @@ from training.fit.sources import Source
 from training.fit.train import FitResult, fit_sets
 
 
-def sets_for(brdf: Any, cfg: FitConfig, what: str = "source"):
+def sets_for(brdf: BRDF, cfg: FitConfig, what: str = "source"):
     """(training set, held-out set) for one BRDF; seeds ``cfg.seed`` and ``cfg.seed + 1``."""
     train = build_training_set(
         brdf, cfg.samples, cfg.sampling, cfg.seed, cfg.anisotropic, what=what
@@ -61,7 +61,7 @@ def dim_rule(cfg: FitConfig, train) -> tuple[FitConfig, dict]:
     return used, info
 
 
-def fit_brdf(brdf: Any, cfg: FitConfig | None = None, desc: str = "fit") -> FitResult:
+def fit_brdf(brdf: BRDF, cfg: FitConfig | None = None, desc: str = "fit") -> FitResult:
     """Fit one NBRDF to ``brdf`` (anything with ``fr(wi, wo) -> (N, 3)``), with the
     dim-material rule (``dim_rule``)."""
     cfg = (cfg or FitConfig()).validate()

@@ -14,12 +14,15 @@ every sampler returns exactly ``n`` valid pairs.
 from __future__ import annotations
 
 import math
+from typing import Literal, get_args
 
 import numpy as np
 
 from training.conventions import angles_to_directions
 
-SAMPLINGS = ("rusinkiewicz", "hemisphere", "mixed")
+Sampling = Literal["rusinkiewicz", "hemisphere", "mixed"]
+"""a training-direction sampler (the module docstring)"""
+SAMPLINGS: tuple[Sampling, ...] = get_args(Sampling)
 MIN_COS = 1e-4
 
 
@@ -43,7 +46,7 @@ def _hemisphere(n: int, rng: np.random.Generator, anisotropic: bool):
 
 
 def sample_directions(
-    n: int, sampling: str = "rusinkiewicz", seed: int = 0, anisotropic: bool = False
+    n: int, sampling: Sampling = "rusinkiewicz", seed: int = 0, anisotropic: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """``n`` direction pairs (wi (n, 3), wo (n, 3)) float64, both above the horizon."""
     if sampling not in SAMPLINGS:

@@ -12,23 +12,27 @@ import hashlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
+from training.brdf import BRDF
 from training.formats.errors import FormatError
 from training.messages import quoted
 
 WEIGHT_ENDINGS = (".h5", ".nbrdf.json", ".nbrdf.bin", ".json", ".bin")
+SourceKind = Literal["merl", "rgl", "nbrdf", "analytic", "library"]
+"""what a SOURCE string named: a MERL table, an RGL measurement, NBRDF weights, an analytic
+spec, a library material"""
 
 
 @dataclass
 class Source:
     """An opened SOURCE: the BRDF, what kind it is, and a fingerprint of the input."""
 
-    brdf: Any
-    """object with ``fr(wi (N, 3), wo (N, 3)) -> (N, 3)`` numpy, ``name``, ``anisotropic``"""
-    kind: str
+    brdf: BRDF
+    """``fr(wi (N, 3), wo (N, 3)) -> (N, 3)`` numpy, ``name``, ``anisotropic``"""
+    kind: SourceKind
     """'merl' | 'rgl' | 'nbrdf' | 'analytic' | 'library'"""
     spec: str
     """the SOURCE string as given"""

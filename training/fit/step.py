@@ -4,7 +4,7 @@ Autograd on these tiny networks spends most of a step on bookkeeping and on badl
 kernels (per-sample rows of 21 values). Here the batch is feature-major, (K, features, N), so
 each layer is one (out x in) @ (in x N) product per material, and the gradient of the loss is
 written in closed form. The values are those of ``training.fit.train.objective`` on
-``train_activation``; ``tests/test_fit_step.py`` checks the gradient against autograd.
+``train_activation``; ``tests/training/fit/test_fit_step.py`` checks the gradient against autograd.
 
 Packed batch (K, C, N), channels: 0-5 network input x, 6 cos theta_i, 7-9 target
 log(1 + f_true cos), and with a haze term 10-12 log(haze_eps + f_true cos).
@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import torch
 from torch import Tensor
 
+from training.loss import eq1_target
 from training.model import unflatten
 
 
@@ -47,7 +48,7 @@ def loss_and_grad(
     em1 = torch.expm1(a)  # (K, 3, N): f before the clamp
     f = torch.relu(em1)
     fc = f * cos_i
-    r = torch.log1p(fc) - target
+    r = eq1_target(f, cos_i) - target  # Eq. 1 before the absolute value
     n = r.shape[1] * r.shape[2]
     obj = r.abs().sum((1, 2)) / n
     d_fc = torch.sign(r) / (1.0 + fc)

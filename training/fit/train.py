@@ -21,17 +21,12 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from training.fit.config import FitConfig
+from training.fit.config import FitConfig, Init
 from training.fit.dataset import TrainingSet
 from training.fit.revive import revive_dead_units
 from training.fit.step import loss_and_grad
+from training.loss import eq1_residual
 from training.model import NBRDF, batched_raw, expm1_relu, flatten, n_weights, unflatten
-
-
-def eq1_loss(pred_fr: Tensor, cos_i: Tensor, target: Tensor) -> Tensor:
-    """Paper Eq. 1 per pair and channel: (..., N, 3) f_r, (..., N, 1) cos, (..., N, 3) target
-    log(1 + f cos) -> (..., N, 3) absolute log differences."""
-    return (torch.log1p(pred_fr * cos_i) - target).abs()
 
 
 def objective(
@@ -44,11 +39,10 @@ def objective(
 ) -> tuple[Tensor, Tensor]:
     """(training objective (K,), Eq. 1 (K,)) for (K, N, 3) predictions; ``haze`` (K, N, 3) =
     log(haze_eps + f_true cos) or None (then the objective is Eq. 1)."""
-    fc = pred_fr * cos_i
-    eq1 = (torch.log1p(fc) - target).abs().mean((1, 2))
+    eq1 = eq1_residual(pred_fr, cos_i, target).mean((1, 2))
     if haze is None:
         return eq1, eq1
-    term = (torch.log(cfg.haze_eps + fc) - haze).abs().mean((1, 2))
+    term = (torch.log(cfg.haze_eps + pred_fr * cos_i) - haze).abs().mean((1, 2))
     return eq1 + ramp * cfg.haze_weight * term, eq1
 
 
@@ -62,7 +56,7 @@ def train_activation(raw: Tensor, straight_through: bool) -> Tensor:
     return e + (torch.relu(e) - e).detach()
 
 
-def init_flat(k: int, hidden: Sequence[int], init: str, seed: int) -> Tensor:
+def init_flat(k: int, hidden: Sequence[int], init: Init, seed: int) -> Tensor:
     """(K, P) initial weights, deterministic for ``seed``: the same row for every material, so
     a material fitted in a batch starts (and ends) exactly as it would fitted alone."""
     gen = torch.Generator().manual_seed(int(seed))
@@ -199,8 +193,9 @@ def fit_sets(
     # one (K, N, 10 or 13) array [x | cos_i | target | haze target]; each step gathers its
     # batch (the epoch's permutation, sliced) with one gather and transposes it to the
     # feature-major (K, 10 or 13, batch) layout of ``training.fit.step``, whose hand-written
-    # forward and backward pass (checked against autograd in tests/test_fit_step.py) take
-    # 0.6 to 0.85 times autograd's time per epoch here (docs/benchmarks.md, Fitting speed)
+    # forward and backward pass (checked against autograd in
+    # tests/training/fit/test_fit_step.py) take 0.6 to 0.85 times autograd's time per epoch on
+    # 2 CPU cores
     packed = torch.cat([x, c, t] + ([] if th is None else [th]), dim=2)
     del x, c, t, th
     for epoch in bar:

@@ -117,8 +117,8 @@ class MerlTable:
         """Evaluate ``fr(wi, wo)`` ((N, 3) directions -> (N, 3) f_r) at every bin position;
         invalid (-1) below the horizon. ``reciprocal``: store (fr(wi, wo) + fr(wo, wi)) / 2,
         the one value the format keeps for phi_d and phi_d + pi; False stores fr(wi, wo) of
-        the phi_d in [0, pi) half alone (what this code wrote before; for the released MERL
-        NBRDFs it scores up to 0.002 SSIM lower against the network, docs/benchmarks.md)."""
+        the phi_d in [0, pi) half alone (for the released MERL NBRDFs, which are not exactly
+        reciprocal, that table scores up to 0.002 SSIM lower against the network)."""
         th, td, pd = np.meshgrid(theta_h_bins(), theta_d_bins(), phi_d_bins(), indexing="ij")
         th, td, pd = th.ravel(), td.ravel(), pd.ravel()
         wi, wo = angles_to_directions(th, np.zeros_like(th), td, pd)

@@ -82,10 +82,10 @@ class RGLMeasured:
 
         Pairs with phi_d < 0 are mirrored across the x-z plane (y -> -y for both vectors) to
         phi_d > 0 first. The material is isotropic, so the mirror image has the same f_r;
-        and Mitsuba 3.9's ``measured`` plugin evaluated the phi_d < 0 half differently from
-        one process to the next (up to 12 % on a few pairs; docs/benchmarks.md,
-        "Process-dependent RGL values"), which made fits depend on the process, not only on
-        the seed."""
+        and Mitsuba 3.9's ``measured`` plugin evaluates the phi_d < 0 half differently from
+        one process to the next (up to 12 % on a few pairs; ``python -m benchmarks
+        rgl-process-check``), which would make fits depend on the process, not only on the
+        seed."""
         from training.conventions import directions_to_angles
 
         wi = np.array(wi, dtype=np.float64)

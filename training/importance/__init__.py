@@ -29,7 +29,7 @@ def _labels_cached(path: str, mtime: float) -> dict:
 
 def load_labels(path: Path | None = None) -> dict:
     """The fitted labels table {name: {'phong': {...}, 'ggx': {...}, ...}} (cached)."""
-    from training.bundle import BUNDLE_DIR
+    from training.paths import BUNDLE_DIR
 
     path = Path(path) if path else BUNDLE_DIR / "is_labels.json"
     if not path.is_file():
@@ -45,7 +45,7 @@ def _predictor_cached(path: str, mtime: float):
 
 
 def _predictor(path: Path | None = None):
-    from training.bundle import BUNDLE_DIR
+    from training.paths import BUNDLE_DIR
 
     path = Path(path) if path else BUNDLE_DIR / "importance_sampling.pt"
     if not path.is_file():

@@ -177,7 +177,7 @@ def _checkpoint(model, cfg, lm, ls, tm, ts, loss, loss_kind: str | None = None) 
 
 def load_predictor(path: Path | None = None) -> Predictor:
     """Load ``importance_sampling.pt`` (default: the default bundle's); clear errors."""
-    from training.bundle import BUNDLE_DIR
+    from training.paths import BUNDLE_DIR
 
     path = Path(path) if path else BUNDLE_DIR / "importance_sampling.pt"
     if not path.is_file():

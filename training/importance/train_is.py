@@ -1,11 +1,11 @@
 """``nbrdf train-is``: train the predictor on the AE training split, report on the test split.
 
-Report (JSON, ``benchmarks/results/is_predictor.json``): per test material the fitted and
-predicted parameters, the parameter errors (|delta log10 exponent|, |delta weight|,
-|delta log10 alpha|) and, what matters for rendering, the label objective J (relative variance
-of f cos / pdf, ``training.importance.labels``) at the predicted parameters against the fitted
-ones and against cosine sampling; the same for two baselines (the training-set mean and the
-nearest training latent) so the network's value is visible.
+Report (JSON, ``--report``, by default ``is_predictor.json`` in the results folder): per test
+material the fitted and predicted parameters, the parameter errors (|delta log10 exponent|,
+|delta weight|, |delta log10 alpha|) and, what matters for rendering, the label objective J
+(relative variance of f cos / pdf, ``training.importance.labels``) at the predicted parameters
+against the fitted ones and against cosine sampling; the same for two baselines (the
+training-set mean and the nearest training latent) so the network's value is visible.
 """
 
 from __future__ import annotations
@@ -165,7 +165,7 @@ def train_command(args) -> int:
     from training.library import Library
 
     torch.set_num_threads(2)
-    from training.bundle import BUNDLE_DIR
+    from training.paths import BUNDLE_DIR
 
     labels_path = args.labels or BUNDLE_DIR / "is_labels.json"
     if not Path(labels_path).is_file():

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from training.brdf import BRDF
 from training.lod.candidates import every_candidate, nbrdf_name
 from training.lod.table import TableConfig, _load, _save, fit_analytic_and_score
 from training.lod.views import ViewSet
@@ -45,7 +46,7 @@ class _Mat:
     spec: str
 
 
-def _sets(brdf: Any, n: int, holdout: int, cfg: TableConfig, input_aniso: bool, what: str):
+def _sets(brdf: BRDF, n: int, holdout: int, cfg: TableConfig, input_aniso: bool, what: str):
     """(train, held-out) with phi_h sampled uniformly; network input ``hd6-aniso`` or ``hd6``."""
     import torch
 

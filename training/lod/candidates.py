@@ -8,14 +8,14 @@ Every one of them takes the isotropic 6-input encoding (``hd6``, phi_h = 0).
 Anisotropic materials (the analytic ``aniso-ggx`` truths of ``training.lod.aniso``) also get
 ``nbrdf-WxW-aniso``: networks of the same widths on the ``hd6-aniso`` input (phi_h kept). They
 have the same weights and multiply-adds as the isotropic network of that width; their GL and
-torch costs are measured separately (``server.lod_gl``, ``training.lod.costs``: the shader and
+torch costs are measured separately (``benchmarks.gl_costs``, ``training.lod.costs``: the shader and
 the encoding differ in the input), and fall back to the isotropic network's where a results
 file predates that (``base``).
 
 Costs that do not depend on the weights: stored floats (memory = 4 bytes each) and, for the
 networks, multiply-adds per evaluation. Measured costs (moderngl ms per 256 x 256 frame under
 the cold and warm cost models, torch CPU evaluations per second) live in
-``benchmarks/results/lod_gl_timing.json`` and ``lod_costs.json``; ``training.lod.selector``
+``training/default_lod/lod_gl_timing.json`` and ``lod_costs.json``; ``training.lod.selector``
 orders the candidates by them, and by the static order of ``every_candidate`` (analytic models
 by the operation count of their formulas, then networks by multiply-adds, isotropic before
 ``hd6-aniso``) wherever the measurement cannot tell two apart.

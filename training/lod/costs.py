@@ -1,5 +1,5 @@
 """Torch CPU cost of every LOD candidate: f_r evaluations per second (float32, 1 thread),
-written to ``benchmarks/results/lod_costs.json`` by ``nbrdf bench --run``.
+written to ``training/default_lod/lod_costs.json`` by ``nbrdf bench --run``.
 
 Noise is separated from cost by interleaving: per round, every candidate (the analytic fits,
 the isotropic and the ``hd6-aniso`` networks) in a shuffled order evaluates one batch of

@@ -9,7 +9,7 @@ candidates by its own measured costs, so the choices can differ too
 ``counts_by_model``).
 
 Two scenes: 'sample' (the sample scene of ``training.lod.scene``: 5 RGL measurements + the 20
-autoencoder test-split materials; ``benchmarks/results/lod_savings.json`` top level and
+autoencoder test-split materials; ``training/default_lod/lod_savings.json`` top level and
 ``lod_savings.png``) and 'library' (every library material in the table, i.e. all 159 when the
 table is complete; ``scenes.library`` and ``lod_savings_library.png``). The analytic
 anisotropic entries (``training.lod.aniso``) are in neither: they are not library materials."""
@@ -21,7 +21,13 @@ from collections import Counter
 from pathlib import Path
 
 from training.lod.candidates import FULL
-from training.lod.selector import COST_MODELS, DEFAULT_COST_MODEL, candidate_costs, choose
+from training.lod.selector import (
+    COST_MODELS,
+    DEFAULT_COST_MODEL,
+    Lighting,
+    candidate_costs,
+    choose,
+)
 
 SETTINGS = ((32, 0.02), (64, 0.01), (64, 0.005), (128, 0.005), (256, 0.002), (256, 0.0005))
 """(pixels, budget = largest SSIM loss) pairs of the report"""
@@ -32,7 +38,9 @@ def library_names(table: dict) -> list[str]:
     return sorted(n for n, e in table["materials"].items() if e.get("reference") != "analytic")
 
 
-def report(table: dict, costs: dict, settings=SETTINGS, lighting: str = "all", names=None) -> dict:
+def report(
+    table: dict, costs: dict, settings=SETTINGS, lighting: Lighting = "all", names=None
+) -> dict:
     """Savings over ``names`` (default: every library material of the table)."""
     names = sorted(names) if names is not None else library_names(table)
     full = costs[FULL]

@@ -24,7 +24,7 @@ class SceneMaterial:
 
 
 def split_test_names() -> list[str]:
-    from training.bundle import BUNDLE_DIR
+    from training.paths import BUNDLE_DIR
 
     return list(json.loads((Path(BUNDLE_DIR) / "split.json").read_text())["test"])
 

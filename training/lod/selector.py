@@ -9,7 +9,7 @@ budget never picks a more expensive model. Above the largest measured size the l
 used and the answer says so.
 
 Cost order (``cost_order``): by the moderngl shading time per 256 x 256 frame of the chosen
-cost model (``lod_gl_timing.json``, ``server.lod_gl``): ``cold`` (the default, what the API
+cost model (``lod_gl_timing.json``, ``benchmarks.gl_costs``): ``cold`` (the default, what the API
 answered before the choice existed), networks drawn with the uniform-block program (a
 material's first renders in the server), or ``warm``, with the material's baked program
 (weights as constants: the server's steady state and the browser's). Measured costs carry a
@@ -34,15 +34,19 @@ good enough. Isotropic materials have no anisotropic candidates in the table.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Literal, get_args
 
 from training.lod.candidates import FULL, every_candidate
 
-LIGHTING_CHOICES = ("all", "directional", "environment")
+Lighting = Literal["all", "directional", "environment"]
+"""the lighting a loss is measured under; 'all': the worse of the two"""
+LIGHTING_CHOICES: tuple[Lighting, ...] = get_args(Lighting)
 NO_TABLE = "no LOD table computed for this material: the full 675-weight network is used"
 
 
-def check_request(pixels: Any, budget: Any, lighting: str = "all") -> tuple[int, float, str]:
+def check_request(
+    pixels: Any, budget: Any, lighting: Lighting = "all"
+) -> tuple[int, float, Lighting]:
     """Validated (pixels, budget, lighting); ValueError naming the bad value."""
     if isinstance(pixels, bool) or not isinstance(pixels, int | float) or pixels != int(pixels):
         raise ValueError(f"pixels must be an integer, got {pixels!r}")
@@ -57,19 +61,20 @@ def check_request(pixels: Any, budget: Any, lighting: str = "all") -> tuple[int,
     return int(pixels), float(budget), lighting
 
 
-COST_MODELS = ("cold", "warm")
+CostModel = Literal["cold", "warm"]
+COST_MODELS: tuple[CostModel, ...] = get_args(CostModel)
 """cold: networks drawn with the uniform-block program; warm: with the material's baked
-program (``server.lod_gl.COST_MODELS``)"""
-DEFAULT_COST_MODEL = "cold"
+program (``benchmarks.gl_costs.COST_MODELS``)"""
+DEFAULT_COST_MODEL: CostModel = "cold"
 
 
-def check_cost_model(cost_model: str) -> str:
+def check_cost_model(cost_model: CostModel) -> CostModel:
     if cost_model not in COST_MODELS:
         raise ValueError(f"cost_model must be one of {', '.join(COST_MODELS)}, got {cost_model!r}")
     return cost_model
 
 
-def gl_candidates(gl: dict | None, cost_model: str = DEFAULT_COST_MODEL) -> dict:
+def gl_candidates(gl: dict | None, cost_model: CostModel = DEFAULT_COST_MODEL) -> dict:
     """name -> {shading_ms, frame_ms, shading: {median, ci95, ...}} of ``cost_model`` at the
     file's basis size; a version-1 file (top-level ``candidates`` only) is the cold model."""
     check_cost_model(cost_model)
@@ -85,7 +90,7 @@ def gl_candidates(gl: dict | None, cost_model: str = DEFAULT_COST_MODEL) -> dict
 
 
 def candidate_costs(
-    costs: dict | None, gl: dict | None, cost_model: str = DEFAULT_COST_MODEL
+    costs: dict | None, gl: dict | None, cost_model: CostModel = DEFAULT_COST_MODEL
 ) -> dict[str, dict]:
     """name -> {kind, hidden, input, anisotropic, memory_bytes, mult_adds, gl_ms, gl_ms_ci95,
     gl_frame_ms, cost_model, torch_evals_per_s, costs_of}; ``gl_ms``: the shading time of
@@ -155,7 +160,7 @@ def cost_order(costs: dict[str, dict], full: str = FULL) -> list[str]:
     return out + rest + ([full] if full in costs else [])
 
 
-def losses_at(scores: dict, pixels: int, lighting: str) -> tuple[float, float, int, bool]:
+def losses_at(scores: dict, pixels: int, lighting: Lighting) -> tuple[float, float, int, bool]:
     """(SSIM loss, MAE, table size used, extrapolated) of one candidate's ``scores``."""
     sizes = sorted(int(s) for s in scores)
     use = next((s for s in sizes if s >= pixels), sizes[-1])
@@ -175,7 +180,7 @@ def choose(
     entry: dict | None,
     pixels: int,
     budget: float,
-    lighting: str = "all",
+    lighting: Lighting = "all",
     costs: dict[str, dict] | None = None,
 ) -> dict:
     """The choice for one material and why: every candidate's loss, cost and verdict."""

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from training.loss import eq1_error
+
 BIN_DEG = 10
 RANDOM_STARTS = 5
 START_STEPS = 100
@@ -56,7 +58,7 @@ def binned_errors(model, ref, n: int = 200_000, seed: int = 424242) -> np.ndarra
     wi, wo, f_ref = wi[ok], wo[ok], f_ref[ok]
     f = np.asarray(model.fr(wi, wo), dtype=np.float64)
     c = wi[:, 2:3]
-    err = np.abs(np.log1p(f_ref * c) - np.log1p(f * c)).mean(-1)
+    err = eq1_error(f, f_ref, c).mean(-1)
     ti = np.clip((np.degrees(np.arccos(wi[:, 2])) // BIN_DEG).astype(int), 0, 8)
     to = np.clip((np.degrees(np.arccos(wo[:, 2])) // BIN_DEG).astype(int), 0, 8)
     s, k = np.zeros((9, 9)), np.zeros((9, 9))
@@ -154,9 +156,9 @@ def grazing(res: Path, data_dir, table_cfg=None) -> Path:
         res,
         "grazing",
         "a",
-        "nbrdf bench --stability",
+        f"nbrdf bench --stability {res}",
         grazing_summary(maps, mirror, recipe),
-        "benchmarks/results/stability_grazing.png",
+        str(res / "stability_grazing.png"),
     )
 
 
@@ -220,9 +222,9 @@ def analytic(res: Path, data_dir, n_starts: int = RANDOM_STARTS) -> Path:
         res,
         "analytic",
         "b",
-        "nbrdf bench --stability",
+        f"nbrdf bench --stability {res}",
         analytic_summary(rows),
-        "benchmarks/results/stability_analytic.png",
+        str(res / "stability_analytic.png"),
     )
 
 

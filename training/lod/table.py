@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from training.fit.sampling import Sampling
 from training.lod.candidates import ANALYTIC, DISTILLED_WIDTHS, FULL, nbrdf_name
 from training.lod.scene import SceneMaterial
 from training.lod.views import ViewSet
@@ -43,7 +44,7 @@ class TableConfig:
     """hidden widths w of the distilled (w, w) networks"""
     samples: int = 400_000
     """distillation pairs per material"""
-    sampling: str = "rusinkiewicz"
+    sampling: Sampling = "rusinkiewicz"
     """sampling of the teacher: Rusinkiewicz angles catch the specular peaks of the glossy
     teachers (16x16 on cc_ibiza_sunset_rgb at 64 px: 1 - SSIM env 0.040 against 0.084 with
     'hemisphere', at 100 000 pairs x 12 epochs)"""
@@ -82,8 +83,8 @@ class TableConfig:
             lr=self.lr,
             schedule="onecycle",
             patience=None,
-            # the reduced recipe as the committed tables were made (the defaults of nbrdf fit
-            # changed since, see docs/benchmarks.md)
+            # the reduced recipe the shipped table is made with, pinned here so that it does
+            # not follow the defaults of nbrdf fit
             init="torch",
             adam_beta2=0.999,
             haze_eps=1e-3,

@@ -1,4 +1,4 @@
-"""Robust summaries of repeated timings (``server.lod_gl``, ``training.lod.costs``).
+"""Robust summaries of repeated timings (``benchmarks.gl_costs``, ``training.lod.costs``).
 
 A measurement is a list of per-round values (each round: every candidate once, in a shuffled
 order, so slow drifts of the shared machine's load hit every candidate alike). Its summary:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from training.brdf import BRDF
 from training.conventions import directions_to_network_input
 from training.weights import NetworkWeights
 
@@ -82,7 +83,7 @@ class ViewSet:
             valid = (wi[:, 2] > 0) & (wo[:, 2] > 0)
             self.sizes[int(px)] = _Size(g, wi, wo, x, valid, views)
 
-    def fr(self, model: Any, s: _Size) -> np.ndarray:
+    def fr(self, model: BRDF, s: _Size) -> np.ndarray:
         """(N, 3) float64 f_r of ``model`` on the pairs of one size."""
         if isinstance(model, NetworkWeights) and not model.anisotropic:
             f = _torch_eval(model, s.x).astype(np.float64) * s.valid[:, None]
@@ -90,7 +91,7 @@ class ViewSet:
             f = np.asarray(model.fr(s.wi, s.wo), dtype=np.float64)
         return np.nan_to_num(f, nan=0.0, posinf=0.0, neginf=0.0)
 
-    def render(self, model: Any) -> dict[int, dict[str, np.ndarray]]:
+    def render(self, model: BRDF) -> dict[int, dict[str, np.ndarray]]:
         """pixels -> view -> (px, px, 3) float64 linear radiance."""
         out = {}
         for px, s in self.sizes.items():

@@ -1,4 +1,4 @@
-"""Numerical stability of NBRDF evaluation (issue 9, section 3e).
+"""Numerical stability of NBRDF evaluation: float32 and float16 against float64.
 
 Every library network is evaluated on a fixed direction set (edge cases: wi = wo, normal
 incidence, exactly grazing theta = 90 degrees, mirror pairs, opposite grazing; plus random

@@ -1,7 +1,9 @@
 // @ts-check
 /**
  * Live WebGL2 sphere: the fragment shader evaluates the NBRDF MLP per pixel with the shared
- * forward pass (`/glsl/nbrdf_mlp.glsl`, variants from `shader_source.js`).
+ * forward pass (`/glsl/nbrdf_mlp.glsl`, variants from `shader_source.js`) and shades with the
+ * shared sphere frame, sky and GGX (`/glsl/sphere_frame.glsl`, `sky.glsl`, `ggx.glsl`:
+ * `sphere_shaders.js`), all fetched once by `fetchMlpSource`.
  *
  * Image frame and light as `training/render.py` (and the server's `/api/render`): orthographic
  * unit sphere filling the square, camera on +z, pixel (row i, column j) at
@@ -17,9 +19,11 @@
 import { createContext, linkProgram, FULLSCREEN_VS, readImage, GLError } from "./context.js";
 import { blockCounts, packUbo } from "./pack.js";
 import { header, mlpVariant } from "./shader_source.js";
-import { DIRECTIONAL_FS, ENV_FS, RESOLVE_FS } from "./sphere_shaders.js";
+import { RESOLVE_FS, SHADING_FILES, directionalFs, envFs } from "./sphere_shaders.js";
 
 /** @typedef {import("./pack.js").Nbrdf} Nbrdf */
+/** @typedef {import("./sphere_shaders.js").Shading} Shading */
+/** @typedef {"dir" | "env"} Pass  the directional-light image or the environment samples */
 /** @typedef {"loop" | "unrolled" | "uniforms" | "baked"} Variant */
 /**
  * @typedef {object} View
@@ -40,11 +44,40 @@ export function lightDirection(thetaDeg, phiDeg) {
   return [Math.sin(th) * Math.cos(ph), Math.sin(th) * Math.sin(ph), Math.cos(th)];
 }
 
-/** Fetch the shared GLSL forward pass. @param {string} [url] */
-export async function fetchMlpSource(url = "/glsl/nbrdf_mlp.glsl") {
+/** Fetch a text file. @param {string} url @param {string} what @returns {Promise<string>} */
+async function fetchText(url, what) {
   const r = await fetch(url);
-  if (!r.ok) throw new Error(`GET ${url}: HTTP ${r.status} (the shared GLSL forward pass)`);
+  if (!r.ok) throw new Error(`GET ${url}: HTTP ${r.status} (${what})`);
   return r.text();
+}
+
+/** @type {Shading | null} the shared shading GLSL, once `fetchShading` has loaded it */
+let shading = null;
+/** @type {Promise<Shading> | null} */
+let shadingLoad = null;
+
+/**
+ * Fetch the shared shading GLSL (sphere frame, sky, GGX) once; every SphereRenderer uses it.
+ * @param {string} [base] the folder the server serves `training/glsl/` at
+ * @returns {Promise<Shading>}
+ */
+export function fetchShading(base = "/glsl/") {
+  if (shading) return Promise.resolve(shading);
+  const files = Object.entries(SHADING_FILES);
+  shadingLoad ??= Promise.all(files.map(([, f]) => fetchText(base + f, "the shared shading GLSL")))
+    .then((texts) => (shading = /** @type {Shading} */ (Object.fromEntries(files.map(([k], i) => [k, texts[i]])))))
+    .finally(() => { shadingLoad = null; });
+  return shadingLoad;
+}
+
+/**
+ * Fetch the shared GLSL forward pass (returned) and, once, the shared shading GLSL the
+ * renderer's programs need (`fetchShading`).
+ * @param {string} [url]
+ */
+export async function fetchMlpSource(url = "/glsl/nbrdf_mlp.glsl") {
+  const [mlp] = await Promise.all([fetchText(url, "the shared GLSL forward pass"), fetchShading()]);
+  return mlp;
 }
 
 /**
@@ -57,12 +90,17 @@ export class SphereRenderer {
   /**
    * @param {HTMLCanvasElement | OffscreenCanvas} canvas  drawing buffer size = image size
    * @param {string} mlpSource  the text of nbrdf_mlp.glsl
-   * @param {{variant?: Variant | "auto", gl?: WebGL2RenderingContext}} [opts]
+   * @param {{variant?: Variant | "auto", gl?: WebGL2RenderingContext, shading?: Shading}} [opts]
+   *   `shading`: the shared shading GLSL, by default the one `fetchMlpSource` loaded
    */
   constructor(canvas, mlpSource, opts = {}) {
+    const sh = opts.shading ?? shading;
+    if (!sh) throw new GLError("the shared shading GLSL is not loaded: await fetchMlpSource() or fetchShading() first");
     this.canvas = canvas;
     this.gl = opts.gl ?? createContext(canvas);
     this.mlp = mlpSource;
+    /** @type {Record<Pass, string>} the fragment bodies after the forward pass */
+    this.bodies = { dir: directionalFs(sh), env: envFs(sh) };
     /** @type {Variant | "auto"} */
     this.variant = opts.variant ?? "auto";
     /** @type {Nbrdf | null} */
@@ -96,11 +134,11 @@ export class SphereRenderer {
     return this.canvas.width;
   }
 
-  /** @param {string} body @param {Variant} variant */
-  _compile(body, variant) {
+  /** @param {Pass} pass @param {Variant} variant */
+  _compile(pass, variant) {
     const nb = blockCounts(/** @type {Nbrdf} */ (this.material));
     const defines = { NBRDF_NB1: nb[0], NBRDF_NB2: nb[1] };
-    const fs = header(nb[0], nb[1]) + mlpVariant(this.mlp, variant, defines, variant === "baked" ? this.packed : undefined) + body;
+    const fs = header(nb[0], nb[1]) + mlpVariant(this.mlp, variant, defines, variant === "baked" ? this.packed : undefined) + this.bodies[pass];
     const gl = this.gl;
     const prog = linkProgram(gl, FULLSCREEN_VS, fs);
     const block = gl.getUniformBlockIndex(prog, "NBRDFWeights");
@@ -108,13 +146,13 @@ export class SphereRenderer {
     return prog;
   }
 
-  /** @param {string} body @param {Variant} variant */
-  _shared(body, variant) {
+  /** @param {Pass} pass @param {Variant} variant */
+  _shared(pass, variant) {
     const nb = blockCounts(/** @type {Nbrdf} */ (this.material));
-    const key = `${body === DIRECTIONAL_FS ? "dir" : "env"}:${variant}:${nb}`;
+    const key = `${pass}:${variant}:${nb}`;
     let prog = this.programs.get(key);
     if (!prog) {
-      prog = this._compile(body, variant);
+      prog = this._compile(pass, variant);
       this.programs.set(key, prog);
     }
     return prog;
@@ -129,7 +167,7 @@ export class SphereRenderer {
   bake() {
     if (!this.material || this.isBaked) return;
     this._dropBaked();
-    this.baked = { dir: this._compile(DIRECTIONAL_FS, "baked"), env: null, generation: this.generation };
+    this.baked = { dir: this._compile("dir", "baked"), env: null, generation: this.generation };
   }
 
   _dropBaked() {
@@ -161,27 +199,27 @@ export class SphereRenderer {
     this.resetEnvironment();
   }
 
-  /** @param {string} body */
-  _program(body) {
+  /** @param {Pass} pass */
+  _program(pass) {
     /** @type {Variant} */
     let variant;
     if (this.variant !== "auto") variant = this.variant;
     else variant = this.isBaked ? "baked" : "texture";
     this.lastVariant = variant;
-    if (variant !== "baked") return this._shared(body, variant);
+    if (variant !== "baked") return this._shared(pass, variant);
     if (this.baked.generation !== this.generation) this._dropBaked();
-    if (body === DIRECTIONAL_FS) {
-      if (!this.baked.dir) this.baked = { ...this.baked, dir: this._compile(body, "baked"), generation: this.generation };
+    if (pass === "dir") {
+      if (!this.baked.dir) this.baked = { ...this.baked, dir: this._compile(pass, "baked"), generation: this.generation };
       return /** @type {WebGLProgram} */ (this.baked.dir);
     }
-    if (!this.baked.env) this.baked = { ...this.baked, env: this._compile(body, "baked"), generation: this.generation };
+    if (!this.baked.env) this.baked = { ...this.baked, env: this._compile(pass, "baked"), generation: this.generation };
     return /** @type {WebGLProgram} */ (this.baked.env);
   }
 
-  _begin(/** @type {string} */ body) {
+  _begin(/** @type {Pass} */ pass) {
     if (!this.material) throw new GLError("no material loaded");
     const gl = this.gl;
-    const prog = this._program(body);
+    const prog = this._program(pass);
     gl.useProgram(prog);
     gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, this.ubo);
     gl.activeTexture(gl.TEXTURE1);
@@ -200,7 +238,7 @@ export class SphereRenderer {
    */
   drawDirectional(view, scale = 1) {
     const gl = this.gl;
-    const prog = this._begin(DIRECTIONAL_FS);
+    const prog = this._begin("dir");
     const size = scale < 1 ? Math.max(16, Math.round(this.size * scale)) : this.size;
     gl.uniform1f(gl.getUniformLocation(prog, "u_size"), size);
     gl.uniform3fv(gl.getUniformLocation(prog, "u_light"), lightDirection(view.lightTheta, view.lightPhi));
@@ -270,7 +308,7 @@ export class SphereRenderer {
   stepEnvironment(exposure, samples = 4) {
     const gl = this.gl;
     const acc = this._accumulator();
-    const prog = this._begin(ENV_FS);
+    const prog = this._begin("env");
     gl.bindFramebuffer(gl.FRAMEBUFFER, acc.fbo);
     gl.viewport(0, 0, this.size, this.size);
     if (this.envFrame === 0) {

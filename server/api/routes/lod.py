@@ -5,7 +5,7 @@ GET /api/materials/{name}/lod?pixels=64&budget=0.005&lighting=all&cost_model=col
     (``training.lod.selector``); ``cost_model``: cold (default: uniform-block programs) or warm
     (baked programs), the measured GL costs the candidates are ordered by
 GET /api/benchmarks                     the speed/accuracy and LOD charts and the table summary
-GET /api/benchmarks/files/{file}        one PNG / JSON of ``benchmarks/results``
+GET /api/benchmarks/files/{file}        one PNG / JSON of the shipped ``training/default_lod``
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import math
 import re
 import threading
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import FileResponse
@@ -24,35 +24,22 @@ from server.api.deps import CatalogDep
 from server.api.params import Decimal, Digits, NamePath
 from server.api.schemas import errors
 from server.services.errors import Invalid, NotFound, quoted
-from training.lod import COSTS_PATH, GL_PATH, RESULTS, TABLE_PATH
+from training.lod import COSTS_PATH, GALLERY, GL_PATH, TABLE_PATH
 from training.lod.selector import (
     COST_MODELS,
     DEFAULT_COST_MODEL,
     LIGHTING_CHOICES,
+    CostModel,
+    Lighting,
     candidate_costs,
     check_cost_model,
     check_request,
     choose,
 )
+from training.paths import LOD_DIR
 
 router = APIRouter(tags=["level of detail"])
 
-CHARTS = (
-    ("speed_accuracy.png", "Speed against accuracy (median over materials)"),
-    ("speed_accuracy_library.png", "Speed against accuracy over every library material"),
-    ("speed_accuracy_materials.png", "Speed against accuracy per material (sample scene)"),
-    ("lod_savings.png", "LOD savings on the sample scene"),
-    ("lod_savings_library.png", "LOD savings on the whole library"),
-    ("lod_aniso.png", "Anisotropic materials: isotropic against anisotropic input"),
-    ("fit_sizes.png", "Network size sweep (fitting)"),
-    ("stability_grazing.png", "Stability: NBRDF error by theta_i and theta_o"),
-    ("stability_analytic.png", "Stability: analytic fits over random starts"),
-    ("stability_numerics.png", "Stability: float32 / float16 against float64"),
-)
-Lighting = Literal["all", "directional", "environment"]
-"""``training.lod.selector.LIGHTING_CHOICES``"""
-CostModel = Literal["cold", "warm"]
-"""``training.lod.selector.COST_MODELS``"""
 MAX_PIXELS = 16384
 """largest ``pixels`` (``training.lod.selector.check_request``)"""
 _FILE = re.compile(r"^[A-Za-z0-9_.-]{1,100}\.(png|json)$")
@@ -61,8 +48,8 @@ _lock = threading.Lock()
 
 
 def get_results_dir(request: Request) -> Path:
-    """``app.state.lod_results_dir`` when set (tests), else ``benchmarks/results``."""
-    return Path(getattr(request.app.state, "lod_results_dir", RESULTS))
+    """``app.state.lod_results_dir`` when set (tests), else the shipped ``training/default_lod``."""
+    return Path(getattr(request.app.state, "lod_results_dir", LOD_DIR))
 
 
 ResultsDep = Annotated[Path, Depends(get_results_dir)]
@@ -131,16 +118,16 @@ def material_lod(
         _json(results / COSTS_PATH.name), _json(results / GL_PATH.name), cost_model
     )
     out = choose(name, entry, pixels, budget, lighting, costs)
-    out["table_source"] = f"benchmarks/results/{TABLE_PATH.name}" if table else None
+    out["table_source"] = f"training/default_lod/{TABLE_PATH.name}" if table else None
     return out
 
 
 @router.get("/benchmarks")
 def benchmarks(results: ResultsDep) -> dict:
-    """Charts present in ``benchmarks/results`` (with URLs) and a summary of the LOD table."""
+    """The gallery charts present (with URLs) and a summary of the LOD table."""
     charts = [
         {"file": f, "title": t, "url": f"/api/benchmarks/files/{f}"}
-        for f, t in CHARTS
+        for f, t in GALLERY
         if (results / f).is_file()
     ]
     table = _json(results / TABLE_PATH.name)

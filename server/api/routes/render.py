@@ -13,13 +13,23 @@ the GL one. PNG encoding runs on the loop (zlib releases the GIL).
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated
 
 from fastapi import APIRouter, Query, Response
 from starlette.concurrency import run_in_threadpool
 
 from server.api.deps import CatalogDep, LatentDep, RenderDep, SettingsDep
 from server.api.params import Decimal, Digits
+from server.api.render_limits import (
+    DEFAULT_FORMAT,
+    DEFAULTS,
+    EXPOSURE,
+    LIGHT_PHI_DEG,
+    LIGHT_THETA_DEG,
+    MAX_GL_WIDTH,
+    MIN_SIZE,
+    Format,
+)
 from server.api.schemas import (
     BODY_ERRORS,
     NAME_CHARS,
@@ -39,7 +49,6 @@ from training.formats import nbrdf_json
 from training.weights import NetworkWeights
 
 router = APIRouter(tags=["render"])
-MAX_GL_WIDTH = 256
 IMAGE = {200: {"content": {"image/png": {}, "application/octet-stream": {}}}}
 
 
@@ -91,15 +100,23 @@ def reply(img, fmt: str, name: str) -> Response:
 Size = Annotated[
     int,
     Query(
-        ge=1,
+        ge=MIN_SIZE,
         description="image edge in pixels, at most NBRDF_MAX_RENDER_SIZE",
         json_schema_extra=setting("max_render_size"),
     ),
     Digits,
 ]
-Theta = Annotated[float, Query(ge=0, le=180, allow_inf_nan=False, description="degrees"), Decimal]
-Phi = Annotated[float, Query(ge=-360, le=360, allow_inf_nan=False, description="degrees"), Decimal]
-Exposure = Annotated[float, Query(ge=0, le=1e6, allow_inf_nan=False), Decimal]
+Theta = Annotated[
+    float,
+    Query(ge=LIGHT_THETA_DEG[0], le=LIGHT_THETA_DEG[1], allow_inf_nan=False, description="degrees"),
+    Decimal,
+]
+Phi = Annotated[
+    float,
+    Query(ge=LIGHT_PHI_DEG[0], le=LIGHT_PHI_DEG[1], allow_inf_nan=False, description="degrees"),
+    Decimal,
+]
+Exposure = Annotated[float, Query(ge=EXPOSURE[0], le=EXPOSURE[1], allow_inf_nan=False), Decimal]
 Material = Annotated[
     str | None,
     Query(
@@ -124,11 +141,11 @@ async def render_get(
     settings: SettingsDep,
     material: Material = None,
     analytic: Annotated[str | None, Query(description="e.g. ggx:alpha=0.1,kd=0.5,ks=0.04")] = None,
-    size: Size = 256,
-    light_theta: Theta = 45.0,
-    light_phi: Phi = 0.0,
-    exposure: Exposure = 1.0,
-    format: Literal["png", "npy"] = "png",
+    size: Size = DEFAULTS.size,
+    light_theta: Theta = DEFAULTS.light_theta,
+    light_phi: Phi = DEFAULTS.light_phi,
+    exposure: Exposure = DEFAULTS.exposure,
+    format: Format = DEFAULT_FORMAT,
 ) -> Response:
     """Render a material of the catalog (``material``) or an analytic GGX (``analytic``).
     Warm requests are usually answered before this, with the same result, by

@@ -1,0 +1,1 @@
+"""The fitting benchmarks: accuracy, speed, the MERL-format proxy and the size sweep."""

@@ -335,14 +335,15 @@ def _check(damaged: bytes, name: str) -> None:
 
 
 FORMATS = ["merl", "rgl", "h5", "nbrdf.json", "nbrdf.bin"]
-
-
-@pytest.mark.parametrize("fmt", FORMATS)
-@settings(
+PROPERTY_SETTINGS = settings(
     max_examples=EXAMPLES,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+@PROPERTY_SETTINGS
 @given(draw=st.data())
 def test_truncated_files_fail_cleanly(inputs, fmt, draw):
     path, _ = inputs[fmt]
@@ -352,11 +353,7 @@ def test_truncated_files_fail_cleanly(inputs, fmt, draw):
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
-@settings(
-    max_examples=EXAMPLES,
-    deadline=None,
-    suppress_health_check=[HealthCheck.function_scoped_fixture],
-)
+@PROPERTY_SETTINGS
 @given(draw=st.data())
 def test_damaged_headers_fail_cleanly(inputs, fmt, draw):
     path, header = inputs[fmt]

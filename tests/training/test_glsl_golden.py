@@ -3,8 +3,6 @@ the golden vectors: one fragment per direction pair, read back as float32."""
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
@@ -30,15 +28,6 @@ void main() {
                                      : vec4(nbrdf_raw(h, d), 1.0);
 }
 """
-
-
-@pytest.fixture(scope="module")
-def ctx(tmp_path_factory):
-    os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(tmp_path_factory.mktemp("mesa")))
-    c = moderngl.create_standalone_context(backend="egl")
-    yield c
-    assert c.error == "GL_NO_ERROR"
-    c.release()
 
 
 def test_glsl_matches_golden_vectors(ctx):

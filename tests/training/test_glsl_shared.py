@@ -5,7 +5,6 @@ on CPU) each file computes what its torch/numpy reference does."""
 
 from __future__ import annotations
 
-import os
 import re
 
 import numpy as np
@@ -85,15 +84,6 @@ void main() {
     color = vec4(v, 1.0);
 }
 """
-
-
-@pytest.fixture(scope="module")
-def ctx(tmp_path_factory):
-    os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(tmp_path_factory.mktemp("mesa")))
-    c = moderngl.create_standalone_context(backend="egl")
-    yield c
-    assert c.error == "GL_NO_ERROR"
-    c.release()
 
 
 def _draw(ctx, frag: str, width: int, height: int, uniforms: dict, textures=()) -> np.ndarray:

@@ -16,8 +16,9 @@ mitsuba = pytest.importorskip("mitsuba")
 
 @pytest.fixture(scope="module")
 def mi():
-    from training.importance.mitsuba_plugin import register
+    from training.importance.mitsuba_plugin import _mitsuba, register
 
+    _mitsuba().set_variant("llvm_ad_rgb")  # register() keeps the variant a test left set
     return register()
 
 

@@ -88,9 +88,14 @@ export function forget(name) {
   weightsCache.delete(name);
 }
 
-/** @param {string} name @param {"json" | "bin" | "npy" | "h5"} format */
+/** @param {string} name @param {"json" | "bin" | "npy" | "h5" | "binary"} format */
 export function weightsUrl(name, format) {
   return `/api/materials/${encodeURIComponent(name)}/weights?format=${format}`;
+}
+
+/** The material as GLSL (weights baked in): the page's snippet for webgl2. @param {string} name @param {"webgl2" | "gl330"} target */
+export function glslUrl(name, target) {
+  return `/api/materials/${encodeURIComponent(name)}/glsl?target=${target}`;
 }
 
 /** @param {string} name @param {"ggx" | "phong"} model */

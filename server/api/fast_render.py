@@ -7,7 +7,7 @@ It answers as the route does (the route's own helpers on the same parsed values:
 renderer call, image, bytes and headers; ``tests/server/test_render.py`` compares the two),
 and only requests whose every parameter it parses the way the route's validation accepts:
 each known parameter at most once, no other parameter, plain decimal numbers within the
-route's bounds (``server.api.render_limits``, shared with the route), ``format`` png or npy,
+route's bounds (``server.api.render_limits``, shared with the route), ``format`` png, npy or exr,
 the size within ``NBRDF_MAX_RENDER_SIZE``, a built-in material whose weights are loaded
 (``Catalog.loaded_weights``) and that the GL renderer takes, a GL context. Anything else (and
 any error while rendering) goes to the app unchanged, where the route validates it and answers
@@ -88,7 +88,7 @@ class RenderFastPath:
                     return None
                 img = await renders.nbrdf_async(w, params, display=fmt == "png")
                 name = material
-            response = route.reply(img, fmt, name)
+            response = await route.reply_async(img, fmt, name)
         except Exception:  # the route answers it (its error, with its status), as always
             return None
         state.render_fast_path["answered"] += 1

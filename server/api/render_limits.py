@@ -24,8 +24,9 @@ EXPOSURE = (0, 1e6)
 """inclusive bounds of the radiance scale"""
 BOUNDS = {"light_theta": LIGHT_THETA_DEG, "light_phi": LIGHT_PHI_DEG, "exposure": EXPOSURE}
 """the float parameters' inclusive bounds, by query name"""
-Format = Literal["png", "npy"]
-"""png: display values, 8-bit RGB; npy: the linear float32 (size, size, 3) image"""
+Format = Literal["png", "npy", "exr"]
+"""png: display values, 8-bit RGB; npy: the linear float32 (size, size, 3) image; exr: the same
+linear image as a float32 RGB OpenEXR file"""
 FORMATS: tuple[Format, ...] = get_args(Format)
 DEFAULT_FORMAT: Format = "png"
 MAX_GL_WIDTH = 256

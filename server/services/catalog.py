@@ -6,7 +6,9 @@ Names are unique across the three; released names take precedence over bundle na
 
 from __future__ import annotations
 
+import hashlib
 import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +18,9 @@ from server.services.errors import NO_BUNDLE, Invalid, NotFound, Unavailable, qu
 from server.services.saved import SavedStore
 from training.library import Library, validate_name
 from training.weights import NetworkWeights
+
+MERL_TABLES = 2
+"""MERL tables (``.binary``, 35 MB each) kept in memory, keyed by the weights' SHA-256"""
 
 
 @dataclass
@@ -54,6 +59,9 @@ class Catalog:
         self._weights: dict[str, NetworkWeights] = {}
         self._lock = threading.Lock()
         self._static = self._build()
+        self._merl: OrderedDict[str, bytes] = OrderedDict()
+        self._merl_lock = threading.Lock()
+        """held while tabulating: one table at a time (each takes about 200 MB while built)"""
 
     @property
     def bundle(self):
@@ -139,6 +147,30 @@ class Catalog:
         with self._lock:
             self._weights[name] = w
         return w
+
+    def merl_binary(self, name: str) -> bytes:
+        """The material's network tabulated as a MERL ``.binary`` (``merl.from_network``: the
+        reciprocal mean at every bin; about 2 s). The last ``MERL_TABLES`` tables are kept,
+        keyed by a SHA-256 of the weights, so a saved material replaced under the same name
+        is tabulated again; concurrent requests wait for one tabulation."""
+        from training.formats import merl
+
+        w = self.weights(name)
+        h = hashlib.sha256(b"aniso" if w.anisotropic else b"iso")
+        for m, b in w.layers:
+            h.update(repr((m.shape, b.shape)).encode())
+            h.update(m.tobytes())
+            h.update(b.tobytes())
+        key = h.hexdigest()
+        with self._merl_lock:
+            body = self._merl.get(key)
+            if body is None:
+                body = merl.from_network(w).to_bytes()
+                self._merl[key] = body
+                while len(self._merl) > MERL_TABLES:
+                    self._merl.popitem(last=False)
+            self._merl.move_to_end(key)
+            return body
 
     def latent(self, name: str) -> np.ndarray:
         """(latent_dim,) latent of a material: the bundle's, or the encoder's for its weights."""

@@ -1,4 +1,5 @@
-"""PNG figures of an evaluation: polar lobe plots (paper Fig. 8) and render comparisons."""
+"""Figures of an evaluation: polar lobe plots (paper Fig. 8) and render comparisons (PNG, with
+the linear renders beside them as float32 OpenEXR)."""
 
 from __future__ import annotations
 
@@ -68,17 +69,26 @@ def polar_plot(
     return path
 
 
+def linear_grid(views: dict[str, dict[str, np.ndarray]]) -> np.ndarray:
+    """Rows = label (e.g. reference, model), columns = views: the linear (H, W, 3) renders
+    side by side, as rendered (the EXR stores them as float32)."""
+    rows = [np.concatenate([imgs[v] for v in imgs], 1) for imgs in views.values()]
+    return np.concatenate(rows, 0)
+
+
 def render_strip(views: dict[str, dict[str, np.ndarray]], path: str | os.PathLike) -> Path:
-    """Rows = label (e.g. reference, model), columns = views; display-mapped renders."""
+    """Rows = label (e.g. reference, model), columns = views; display-mapped renders at
+    ``path`` (PNG) and the linear ones (``linear_grid``, float32 RGB OpenEXR) beside it, at
+    ``path`` with the suffix ``.exr``."""
     from PIL import Image
 
     from training.evaluate.protocol import display
+    from training.formats import exr
 
-    rows = []
-    for imgs in views.values():
-        rows.append(np.concatenate([display(imgs[v]) for v in imgs], 1))
-    grid = (np.concatenate(rows, 0) * 255 + 0.5).astype(np.uint8)
+    linear = linear_grid(views)
+    grid = (display(linear) * 255 + 0.5).astype(np.uint8)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(grid).save(path)
+    exr.write(linear, path.with_suffix(".exr"))
     return path

@@ -14,6 +14,11 @@ the reciprocal BRDF nearest (least squares) to a source that is not exactly reci
 as a released NBRDF. Nearest lookup takes the
 floor index, as the original MERL code does; interpolated lookup is trilinear in the angles
 between bin positions, skipping invalid entries.
+
+``from_network(weights)`` tabulates an NBRDF that way (``nbrdf convert NAME -o x.binary``,
+``GET /api/materials/{name}/weights?format=binary``): network inputs from the bin directions in
+float64, the forward pass in float32, 65,536 bins at a time (2 x 1,458,000 evaluations: about
+2 s on 2 cores).
 """
 
 from __future__ import annotations
@@ -21,11 +26,15 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from training.conventions import angles_to_directions, directions_to_angles
 from training.formats.errors import FormatError, atomic_write_bytes
+
+if TYPE_CHECKING:
+    from training.weights import NetworkWeights
 
 N_TH, N_TD, N_PD = 90, 90, 180
 N = N_TH * N_TD * N_PD
@@ -140,6 +149,47 @@ class MerlTable:
 
     def write(self, path: str | os.PathLike) -> None:
         atomic_write_bytes(path, self.to_bytes())
+
+
+NETWORK_CHUNK = 65_536
+"""bins per forward pass in ``from_network`` (keeps the (chunk, 21) activations in cache)"""
+
+
+BLAS_ROWS = 1024
+"""rows per matrix product in ``network_fr``: OpenBLAS runs products this small on the calling
+thread; larger ones start its thread pool, 4 to 20 times slower on 2 shared cores"""
+
+
+def network_fr(weights: NetworkWeights) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """``fr(wi, wo)`` of an NBRDF for tabulating: (N, 3) float64 directions -> (N, 3) float32
+    f_r. The network input (``training.conventions``) is computed in float64 and rounded once;
+    the forward pass runs in float32 (the numbers of ``NetworkWeights.evaluate``), ``BLAS_ROWS``
+    rows at a time, with transposed contiguous weights and in-place activations."""
+    from training.conventions import directions_to_network_input
+
+    layers = [(np.ascontiguousarray(w.T), b) for w, b in weights.layers]  # (in, out), (out,)
+
+    def fr(wi: np.ndarray, wo: np.ndarray) -> np.ndarray:
+        x = directions_to_network_input(wi, wo, weights.anisotropic).astype(np.float32)  # (N, 6)
+        out = np.empty((len(x), 3), dtype=np.float32)
+        for s in range(0, len(x), BLAS_ROWS):
+            y = x[s : s + BLAS_ROWS]
+            for j, (wt, b) in enumerate(layers):
+                y = y @ wt  # (rows, out)
+                y += b
+                if j < len(layers) - 1:
+                    np.maximum(y, 0, out=y)
+            out[s : s + BLAS_ROWS] = y
+        np.expm1(out, out=out)
+        return np.maximum(out, 0, out=out)
+
+    return fr
+
+
+def from_network(weights: NetworkWeights, chunk: int = NETWORK_CHUNK) -> MerlTable:
+    """The MERL table of an NBRDF: ``MerlTable.tabulate`` of ``network_fr(weights)``, storing
+    the reciprocal mean (f_r(wi, wo) + f_r(wo, wi)) / 2 at every bin position."""
+    return MerlTable.tabulate(network_fr(weights), weights.name or "nbrdf", chunk=chunk)
 
 
 def read(path: str | os.PathLike) -> MerlTable:

@@ -14,9 +14,11 @@ densities over the whole sphere; samples below the horizon carry zero BRDF.
 
 from __future__ import annotations
 
+import functools
 import math
 
 from training.importance.samplers import ALPHA_RANGE, EXPONENT_RANGE, W_MAX
+from training.messages import quoted
 
 SCHEMA_ID = "nbrdf-importance-sampling/1"
 FRAME = (
@@ -81,7 +83,30 @@ JSON_SCHEMA = {
         "ranges": {"type": "object"},
         "flags": {"type": "object"},
     },
+    "allOf": [
+        {
+            "if": {"properties": {"model": {"const": model}}, "required": ["model"]},
+            "then": {
+                "properties": {
+                    "parameters": {
+                        "required": list(names),
+                        "properties": {
+                            name: {
+                                "type": "number",
+                                "minimum": RANGES[model][name][0],
+                                "maximum": RANGES[model][name][1],
+                            }
+                            for name in names
+                        },
+                    }
+                }
+            },
+        }
+        for model, names in PARAMETER_NAMES.items()
+    ],
 }
+"""the published schema (docs/schemas/importance-sampling.schema.json): per model, the
+parameters it needs and their ranges (``RANGES``)"""
 
 
 def make_document(
@@ -107,23 +132,25 @@ def make_document(
     return doc
 
 
+@functools.lru_cache(maxsize=1)
+def _validator():
+    import jsonschema
+
+    return jsonschema.Draft202012Validator(JSON_SCHEMA)
+
+
 def validate_document(doc: dict) -> None:
-    """Raise ValueError naming the first problem of a sampling document."""
+    """Raise ValueError naming the first problem of a sampling document: its JSON Schema
+    (``JSON_SCHEMA``), then what a schema cannot say (finite numbers, not booleans)."""
+    from jsonschema.exceptions import best_match
+
     if not isinstance(doc, dict):
         raise ValueError("sampling document must be a JSON object")
-    for key in JSON_SCHEMA["required"]:
-        if key not in doc:
-            raise ValueError(f"sampling document lacks {key!r}")
-    if doc["schema"] != SCHEMA_ID:
-        raise ValueError(f"schema must be {SCHEMA_ID!r}, got {doc['schema']!r}")
-    model = doc["model"]
-    if model not in PARAMETER_NAMES:
-        raise ValueError(f"model must be 'phong' or 'ggx', got {model!r}")
-    params = doc["parameters"]
-    for name in PARAMETER_NAMES[model]:
-        value = params.get(name) if isinstance(params, dict) else None
-        if not isinstance(value, int | float) or not math.isfinite(value):
-            raise ValueError(f"parameter {name!r} must be a finite number, got {value!r}")
-        lo, hi = RANGES[model][name]
-        if not lo <= value <= hi:
-            raise ValueError(f"parameter {name!r} = {value} outside [{lo}, {hi}]")
+    error = best_match(_validator().iter_errors(doc))
+    if error is not None:
+        where = "/".join(str(p) for p in error.absolute_path) or "top level"
+        raise ValueError(f"sampling document: {where}: {quoted(error.message, 120)}")
+    for name in PARAMETER_NAMES[doc["model"]]:
+        value = doc["parameters"][name]
+        if isinstance(value, bool) or not math.isfinite(value):
+            raise ValueError(f"parameter {name!r} must be a finite number, got {quoted(value)}")

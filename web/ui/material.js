@@ -2,8 +2,9 @@
 /**
  * The material view: the live WebGL2 sphere (light by dragging or arrow keys, exposure,
  * directional / environment lighting, resolution, shader variant), the polar lobe and the
- * theta_h x theta_d slice, and "keep and take away": save to the library, downloads, and a
- * copyable GLSL snippet (the shared forward pass with this material's weights baked in).
+ * theta_h x theta_d slice, and "keep and take away": save to the library, downloads (weights,
+ * the MERL table, GLSL) and a copyable GLSL snippet (the shared forward pass with this
+ * material's weights baked in, also served by GET /api/materials/{name}/glsl).
  */
 import * as api from "../api.js";
 import { packUbo, blockCounts, toDocument } from "../gl/pack.js";
@@ -147,6 +148,9 @@ export class MaterialView {
       [".npy (Mitsuba, zip)", api.weightsUrl(this.name, "npy")],
       [".h5 (Keras)", api.weightsUrl(this.name, "h5")],
       [".nbrdf.bin", api.weightsUrl(this.name, "bin")],
+      [".binary (MERL table, 35 MB)", api.weightsUrl(this.name, "binary")],
+      ["GLSL (WebGL2, the snippet below)", api.glslUrl(this.name, "webgl2")],
+      ["GLSL (desktop GL 3.3)", api.glslUrl(this.name, "gl330")],
       ["GGX sampling parameters", api.importanceUrl(this.name, "ggx") + "&download=true"],
       ["Phong sampling parameters", api.importanceUrl(this.name, "phong") + "&download=true"],
     ];
@@ -186,14 +190,18 @@ export class MaterialView {
     }
   }
 
-  /** The shared forward pass with this material's weights baked in, ready to paste. */
+  /**
+   * The shared forward pass with this material's weights baked in, ready to paste: the text of
+   * GET /api/materials/{name}/glsl?target=webgl2 (server/render/glsl_export.py), byte for byte.
+   */
   glslSnippet() {
     if (!this.nb) return "";
     const [nb1, nb2] = blockCounts(this.nb);
     const body = bakeWeights(this.mlp, packUbo(this.nb), { NBRDF_NB1: nb1, NBRDF_NB2: nb2 });
-    return `// NBRDF "${this.name}" (nbrdf-explorer): vec3 nbrdf_fr(vec3 wi, vec3 wo, bool anisotropic)\n`
-      + `// local frame n = +z, wi towards the light, wo towards the viewer; f_r linear RGB without the cosine.\n`
-      + `// WebGL2 prelude below; for desktop GL replace the first 3 lines by "#version 330".\n`
+    return `// NBRDF "${this.name}" (nbrdf-explorer): vec3 nbrdf_fr(vec3 wi, vec3 wo, bool anisotropic); call it with anisotropic = ${this.nb.anisotropic ? "true" : "false"} for this material.\n`
+      + "// Frame: local shading frame, normal n = +z, tangent +x, bitangent +y; wi points towards the light, wo towards the viewer, both unit vectors pointing away from the surface.\n"
+      + "// Returns f_r in linear RGB per steradian, without the cosine (multiply by wi.z); 0 below the horizon (wi.z <= 0 or wo.z <= 0).\n"
+      + '// Weights baked in as constants. WebGL2 prelude below; for desktop GL replace its first 3 lines by "#version 330".\n'
       + header(nb1, nb2) + body;
   }
 

@@ -2,7 +2,8 @@
 headless EGL context with the shared GLSL MLP (frame in ``server.render.shaders``).
 
 PNG: round(255 clip(L, 0, 1)^(1/2.2)), mapped in the fragment shader; ``format=npy``: the
-linear float32 (size, size, 3) image.
+linear float32 (size, size, 3) image; ``format=exr``: the same image as a float32 RGB OpenEXR
+file (``training.formats.exr``, encoded in the thread pool: about 130 ms at 1024 px).
 
 The routes are ``async def``: they await the GL thread's result on the event loop instead of
 blocking a thread-pool thread on it. What could block or must match the other routes bit for
@@ -45,11 +46,11 @@ from server.services.errors import Invalid, quoted
 from server.services.latent import check_latent
 from server.settings import Settings
 from training.analytic import GGX, parse_spec
-from training.formats import nbrdf_json
+from training.formats import exr, nbrdf_json
 from training.weights import NetworkWeights
 
 router = APIRouter(tags=["render"])
-IMAGE = {200: {"content": {"image/png": {}, "application/octet-stream": {}}}}
+IMAGE = {200: {"content": {"image/png": {}, "application/octet-stream": {}, "image/x-exr": {}}}}
 
 
 def _params(settings: Settings, size: int, theta: float, phi: float, exposure: float):
@@ -87,7 +88,9 @@ def _check_gl(w: NetworkWeights) -> NetworkWeights:
 
 
 def reply(img, fmt: str, name: str) -> Response:
-    """``img``: the linear float image for npy, the uint8 display values for png."""
+    """``img``: the linear float image for npy and exr, the uint8 display values for png."""
+    if fmt == "exr":
+        return exr_reply(exr.to_bytes(img), name)
     if fmt == "npy":
         return Response(
             encode_npy(img),
@@ -95,6 +98,21 @@ def reply(img, fmt: str, name: str) -> Response:
             headers={"Content-Disposition": f'attachment; filename="{name}.npy"'},
         )
     return Response(encode_png(img), media_type="image/png")
+
+
+def exr_reply(body: bytes, name: str) -> Response:
+    return Response(
+        body,
+        media_type="image/x-exr",
+        headers={"Content-Disposition": f'attachment; filename="{name}.exr"'},
+    )
+
+
+async def reply_async(img, fmt: str, name: str) -> Response:
+    """``reply``, with the EXR encoding (tens of ms) in the thread pool, off the event loop."""
+    if fmt == "exr":
+        return exr_reply(await run_in_threadpool(exr.to_bytes, img), name)
+    return reply(img, fmt, name)
 
 
 Size = Annotated[
@@ -155,10 +173,10 @@ async def render_get(
         raise Invalid("give exactly one of material= or analytic=")
     if analytic is not None:
         img = await renders.ggx_async(ggx_params(analytic), params, display=format == "png")
-        return reply(img, format, "ggx")
+        return await reply_async(img, format, "ggx")
     w = _check_gl(await _weights(catalog, material))
     img = await renders.nbrdf_async(w, params, display=format == "png")
-    return reply(img, format, material)
+    return await reply_async(img, format, material)
 
 
 @router.post(
@@ -178,7 +196,7 @@ async def render_post(
     params = _params(settings, body.size, body.light_theta, body.light_phi, body.exposure)
     w = await run_in_threadpool(_body_weights, body, catalog, latent)
     img = await renders.nbrdf_async(_check_gl(w), params, display=body.format == "png")
-    return reply(img, body.format, w.name or "render")
+    return await reply_async(img, body.format, w.name or "render")
 
 
 def _body_weights(body: RenderIn, catalog, latent) -> NetworkWeights:

@@ -12,16 +12,17 @@ PYTHON=${PYTHON:-python3}
 if [ "$dev" = 1 ]; then bash scripts/install_system_deps.sh --dev; else bash scripts/install_system_deps.sh; fi
 
 stamp="$VENV/.installed-$dev"
-if [ -f "$stamp" ] && [ "$stamp" -nt pyproject.toml ]; then
+if [ -f "$stamp" ] && [ "$stamp" -nt pyproject.toml ] && [ "$stamp" -nt constraints.txt ]; then
   exit 0
 fi
 if [ ! -x "$VENV/bin/python" ]; then
   "$PYTHON" -m venv "$VENV"
 fi
 "$VENV/bin/python" -m pip install -q --upgrade pip
+# constraints.txt pins every package to the version the published results were measured with
 if [ "$dev" = 1 ]; then
-  "$VENV/bin/python" -m pip install -q -e '.[dev]'
+  "$VENV/bin/python" -m pip install -q -c constraints.txt -e '.[dev]'
 else
-  "$VENV/bin/python" -m pip install -q -e .
+  "$VENV/bin/python" -m pip install -q -c constraints.txt -e .
 fi
 touch "$stamp"

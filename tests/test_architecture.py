@@ -68,3 +68,50 @@ def test_product_code_does_not_touch_benchmark_results():
             text = path.read_text()
             assert "benchmarks/results" not in text, path
             assert '"benchmarks" / "results"' not in text, path
+
+
+def test_runtime_imports_are_runtime_dependencies():
+    """Every third-party module that training/ or server/ imports comes from a distribution in
+    ``[project] dependencies`` (not only the dev extras)."""
+    import re
+    import sys
+    import tomllib
+    from importlib.metadata import packages_distributions
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    declared = {
+        re.split(r"[<>=!~;\[ ]", d, maxsplit=1)[0].lower().replace("_", "-")
+        for d in project["dependencies"]
+    }
+    providers = packages_distributions()
+    missing = {}
+    for name, path in _modules().items():
+        if not name.startswith(PRODUCT):
+            continue
+        for imported in _imports(path):
+            root = imported.split(".")[0]
+            if root in sys.stdlib_module_names or root in (*PRODUCT, "benchmarks"):
+                continue
+            dists = {d.lower().replace("_", "-") for d in providers.get(root, [root])}
+            if not dists & declared:
+                missing.setdefault(root, name)
+    assert not missing, f"imported but not runtime dependencies: {missing}"
+
+
+def test_every_setting_is_documented():
+    """Each ``NBRDF_*`` variable the code reads, and each server setting, appears in the docs."""
+    import re
+
+    from server.settings import Settings
+
+    code = "".join(
+        p.read_text()
+        for pkg in (*PRODUCT, "scripts", "docker")
+        for p in (REPO / pkg).rglob("*")
+        if p.suffix in (".py", ".sh", ".yaml", "") and p.is_file()
+    )
+    read = set(re.findall(r"environ(?:\.get)?\(\s*\"(NBRDF_[A-Z0-9_]+)\"", code))
+    read |= set(re.findall(r"\$\{?(NBRDF_[A-Z0-9_]+)", code))
+    read |= {f"NBRDF_{name.upper()}" for name in Settings.model_fields}
+    docs = "".join(p.read_text() for p in (REPO / "docs").glob("*.md"))
+    assert read and not {v for v in read if v not in docs}

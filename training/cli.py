@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from importlib.metadata import entry_points
+from importlib.metadata import entry_points, version
 
 COMMAND_MODULES = [
     "training.commands.core",
@@ -37,6 +37,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="nbrdf",
         description="Neural BRDFs: fetch data, convert, fit, explore and serve materials.",
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"%(prog)s {version('nbrdf-explorer')}"
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:

@@ -74,3 +74,26 @@ def test_info_and_errors(data_dir, tmp_path):
     res = run("convert", str(garbage), "-o", str(tmp_path / "o.nbrdf.json"), check=False)
     assert res.returncode == 1 and "g.h5" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "o.nbrdf.json").exists()
+
+
+def test_every_argument_has_help():
+    """``nbrdf COMMAND --help`` explains every option and positional of every command."""
+    import argparse
+
+    from training.cli import LAB_COMMANDS, build_parser
+
+    undocumented = []
+
+    def walk(parser: argparse.ArgumentParser, path: list[str]) -> None:
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    if name not in LAB_COMMANDS:
+                        walk(sub, [*path, name])
+            elif not isinstance(action, argparse._HelpAction | argparse._VersionAction):
+                if not action.help:
+                    names = action.option_strings or [action.dest]
+                    undocumented.append(" ".join([*path, *names]))
+
+    walk(build_parser(), ["nbrdf"])
+    assert not undocumented

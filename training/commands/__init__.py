@@ -7,6 +7,9 @@ import os
 import sys
 from collections.abc import Callable
 
+DATA_DIR_HELP = "fetched data folder (default: $NBRDF_DATA_DIR, else ./data)"
+RESULTS_HELP = "folder for the JSON and PNG results (default: $NBRDF_RESULTS_DIR, else ./results)"
+
 
 def format_command(argv: list[str]) -> str:
     """``argv`` (the arguments after the program name) as ``nbrdf ARGS``, shell-quoted."""

@@ -8,10 +8,11 @@ import argparse
 import json
 from pathlib import Path
 
-from training.commands import command_line
+from training.commands import DATA_DIR_HELP, RESULTS_HELP, command_line
 from training.paths import default_results_dir
 
 DEFAULT_RUN = Path("runs/autoencoder")
+BUNDLE_HELP = "autoencoder bundle folder (default: the shipped training/default_bundle)"
 
 
 def _widths(text: str) -> tuple[int, ...]:
@@ -26,26 +27,35 @@ def _widths(text: str) -> tuple[int, ...]:
 
 def _add_train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=DEFAULT_RUN, help="run folder (checkpoint, report)")
-    p.add_argument("--data-dir", type=Path, default=None)
-    p.add_argument("--epochs", type=int, default=None)
-    p.add_argument("--lr", type=float, default=None)
-    p.add_argument("--batch-size", type=int, default=None)
-    p.add_argument("--input-noise", type=float, default=None)
+    p.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
+    p.add_argument("--epochs", type=int, default=None, help="epochs (default: AEConfig's)")
+    p.add_argument("--lr", type=float, default=None, help="Adam learning rate")
+    p.add_argument("--batch-size", type=int, default=None, help="materials per step")
+    p.add_argument(
+        "--input-noise", type=float, default=None, help="std of the noise added to encoder inputs"
+    )
     p.add_argument("--mixup", type=float, default=None, help="fraction of blended networks")
     p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default 1)")
-    p.add_argument("--grad-clip", type=float, default=None)
+    p.add_argument("--grad-clip", type=float, default=None, help="gradient norm clip")
     p.add_argument(
         "--canonical-scale", action="store_true", help="also rescale hidden units (collapses)"
     )
     p.add_argument("--raw-weights", action="store_true", help="no canonical form (paper)")
-    p.add_argument("--loss", choices=("image", "weights"), default=None)
+    p.add_argument(
+        "--loss",
+        choices=("image", "weights"),
+        default=None,
+        help="reconstruction loss: rendered images (default) or the weights (the paper)",
+    )
     p.add_argument(
         "--encoder-input",
         choices=("weights", "probes"),
         default=None,
         help="what the encoder reads: the weights, or f_r at fixed probe directions",
     )
-    p.add_argument("--n-probes", type=int, default=None)
+    p.add_argument(
+        "--n-probes", type=int, default=None, help="direction pairs the 'probes' encoder reads"
+    )
     p.add_argument("--encoder-hidden", type=_widths, default=None, help="e.g. 256,128")
     p.add_argument(
         "--relative-loss",
@@ -60,11 +70,13 @@ def _add_train_args(p: argparse.ArgumentParser) -> None:
         help="side (px) of the highlight patch of a 512 px render added to the image loss "
         "(0 = off)",
     )
-    p.add_argument("--highlight-patch-weight", type=float, default=None)
+    p.add_argument(
+        "--highlight-patch-weight", type=float, default=None, help="weight of the patch loss"
+    )
     p.add_argument(
         "--no-extra-data", action="store_true", help="train on the 80 MERL materials only"
     )
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--seed", type=int, default=None, help="seeds init, augmentation and order")
     p.add_argument("--no-resume", action="store_true", help="ignore an existing checkpoint")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -85,7 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--model", type=Path, default=None, help="default: the shipped bundle's AE")
     e.add_argument("--weights-model", type=Path, default=None, help="AE trained on weights")
     e.add_argument("--extra-model", type=Path, default=None, help="AE trained with RGL+Nielsen")
-    e.add_argument("--no-pca", action="store_true")
+    e.add_argument("--no-pca", action="store_true", help="skip the PCA baseline")
     e.add_argument(
         "--pca-cache",
         type=Path,
@@ -98,27 +110,27 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=DEFAULT_RUN / "report.json",
         help="train-ae report to include (time, loss curves)",
     )
-    e.add_argument("--data-dir", type=Path, default=None)
-    e.add_argument("--results", type=Path, default=default_results_dir())
+    e.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
+    e.add_argument("--results", type=Path, default=default_results_dir(), help=RESULTS_HELP)
     e.set_defaults(func=cmd_bench)
 
     i = sub.add_parser("ae-interp", help="latent vs direct interpolation strips + smoothness")
-    i.add_argument("--steps", type=int, default=9)
-    i.add_argument("--data-dir", type=Path, default=None)
-    i.add_argument("--bundle-dir", type=Path, default=None)
-    i.add_argument("--results", type=Path, default=default_results_dir())
+    i.add_argument("--steps", type=int, default=9, help="blends per strip, ends included")
+    i.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
+    i.add_argument("--bundle-dir", type=Path, default=None, help=BUNDLE_HELP)
+    i.add_argument("--results", type=Path, default=default_results_dir(), help=RESULTS_HELP)
     i.set_defaults(func=cmd_interp)
 
     m = sub.add_parser("ae-maps", help="t-SNE and PCA maps of the library latents")
-    m.add_argument("--seed", type=int, default=0)
-    m.add_argument("--bundle-dir", type=Path, default=None)
-    m.add_argument("--results", type=Path, default=default_results_dir())
+    m.add_argument("--seed", type=int, default=0, help="t-SNE seed")
+    m.add_argument("--bundle-dir", type=Path, default=None, help=BUNDLE_HELP)
+    m.add_argument("--results", type=Path, default=default_results_dir(), help=RESULTS_HELP)
     m.set_defaults(func=cmd_maps)
 
     s = sub.add_parser("ae-stability", help="decode extrapolations / Gaussian latents, flag")
     s.add_argument("--n", type=int, default=100, help="Gaussian latents per sigma")
-    s.add_argument("--bundle-dir", type=Path, default=None)
-    s.add_argument("--results", type=Path, default=default_results_dir())
+    s.add_argument("--bundle-dir", type=Path, default=None, help=BUNDLE_HELP)
+    s.add_argument("--results", type=Path, default=default_results_dir(), help=RESULTS_HELP)
     s.set_defaults(func=cmd_stability)
 
 

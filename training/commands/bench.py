@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from training.commands import command_line
+from training.commands import DATA_DIR_HELP, command_line
 from training.lod import COSTS_PATH, GL_PATH, TABLE_PATH, WEIGHTS_PATH
 from training.paths import LOD_DIR
 
@@ -27,9 +27,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the anisotropic analytic materials (aniso-ggx truth as reference; isotropic and "
         "hd6-aniso candidates fitted to it, training.lod.aniso)",
     )
-    t.add_argument("--data-dir", type=Path, default=None)
-    t.add_argument("--out", type=Path, default=TABLE_PATH)
-    t.add_argument("--weights", type=Path, default=WEIGHTS_PATH)
+    t.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
+    t.add_argument(
+        "--out", type=Path, default=TABLE_PATH, help="the table (default: the shipped one)"
+    )
+    t.add_argument(
+        "--weights", type=Path, default=WEIGHTS_PATH, help="the distilled networks (npz)"
+    )
     t.add_argument(
         "--max-materials",
         type=int,
@@ -39,8 +43,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--force", action="store_true", help="redo materials already in the table")
     t.add_argument("--samples", type=int, default=None, help="distillation pairs per material")
     t.add_argument("--epochs", type=int, default=None, help="distillation epochs")
-    t.add_argument("--analytic-steps", type=int, default=None)
-    t.add_argument("--pixels", type=int, nargs="+", default=None)
+    t.add_argument(
+        "--analytic-steps", type=int, default=None, help="optimiser steps of the analytic fits"
+    )
+    t.add_argument(
+        "--pixels", type=int, nargs="+", default=None, help="on-screen sizes scored (px)"
+    )
     t.add_argument("--widths", type=int, nargs="+", default=None, help="hidden widths (tests)")
     t.set_defaults(func=cmd_table)
 
@@ -68,7 +76,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="DIR",
         help="copy the benchmark page's other charts (size sweep, stability) from DIR",
     )
-    b.add_argument("--data-dir", type=Path, default=None)
+    b.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     b.set_defaults(func=cmd_bench)
 
 

@@ -8,7 +8,12 @@ import os
 import sys
 from pathlib import Path
 
-NPY_FOLDER_HELP = ".nbrdf.json, .nbrdf.bin, .h5, or a folder ending in / for the npy files"
+from training.commands import DATA_DIR_HELP
+
+NPY_FOLDER_HELP = (
+    ".nbrdf.json, .nbrdf.bin, .h5, .binary (a MERL table of the network), "
+    "or a folder ending in / for the npy files"
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     fetch.set_defaults(func=cmd_fetch)
 
     mats = sub.add_parser("materials", help="list the material library")
-    mats.add_argument("--data-dir", type=Path, default=None)
+    mats.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     mats.add_argument("--json", action="store_true", help="machine-readable output")
     mats.set_defaults(func=cmd_materials)
 
@@ -42,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         required=True,
         help=NPY_FOLDER_HELP + " (the suffix decides)",
     )
-    conv.add_argument("--data-dir", type=Path, default=None)
+    conv.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     conv.set_defaults(func=cmd_convert)
 
     info = sub.add_parser(
@@ -51,12 +56,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     info.add_argument(
         "input", help=".nbrdf.json, .nbrdf.bin, .h5, .binary, .bsdf, or a library material name"
     )
-    info.add_argument("--data-dir", type=Path, default=None)
+    info.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     info.set_defaults(func=cmd_info)
 
     vec = sub.add_parser("vectors", help="regenerate (or --check) the golden MLP vectors")
     vec.add_argument("--check", action="store_true", help="fail if the committed file differs")
-    vec.add_argument("-o", "--output", type=Path, default=None)
+    vec.add_argument(
+        "-o", "--output", type=Path, default=None, help="default: training/golden_vectors.json"
+    )
     vec.set_defaults(func=cmd_vectors)
 
     sch = sub.add_parser("schemas", help="write (or --check) the JSON Schemas of the documents")
@@ -113,7 +120,8 @@ def cmd_convert(args) -> int:
 
     out = str(args.output)
     to_folder = out.endswith(("/", os.sep))
-    if not to_folder:
+    to_merl = not to_folder and out.lower().endswith(".binary")
+    if not (to_folder or to_merl):
         try:
             weight_format(out)
         except FormatError:
@@ -121,11 +129,32 @@ def cmd_convert(args) -> int:
                 raise FormatError(out, f"unknown output format (give {NPY_FOLDER_HELP})") from None
             to_folder = True
     weights = load_any(args.input, _data_dir(args))
+    if to_merl:
+        return _convert_to_merl(weights, out)
     if to_folder:
         mitsuba_npy.write(weights, out, weights.name or "material")
     else:
         save_weights(weights, out)
     print(f"wrote {out} ({weights.n_weights} weights, hidden {list(weights.hidden)})")
+    return 0
+
+
+def _convert_to_merl(weights, out: str) -> int:
+    """Tabulate the network as a MERL ``.binary`` (reciprocal mean at every bin), atomically."""
+    import time
+
+    from training.formats import merl
+    from training.formats.errors import check_writable
+
+    check_writable(out)  # before the tabulation, not after
+    start = time.perf_counter()
+    table = merl.from_network(weights)
+    seconds = time.perf_counter() - start
+    table.write(out)
+    print(
+        f"wrote {out} (MERL table {merl.N_TH} x {merl.N_TD} x {merl.N_PD}, reciprocal mean of "
+        f"the network, {int(table.valid.sum())} valid bins, tabulated in {seconds:.1f} s)"
+    )
     return 0
 
 

@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from training.commands import DATA_DIR_HELP
+
 
 def _hidden(text: str) -> tuple[int, ...]:
     try:
@@ -126,9 +128,11 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
         help="let gradients through the output clamp (revives dead output channels; "
         "default on, off in --recipe paper)",
     )
-    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument(
+        "--seed", type=int, default=d.seed, help="seeds the pairs, the init and the batch order"
+    )
     p.add_argument("--device", default=d.device, help="torch device (cpu, cuda)")
-    p.add_argument("--threads", type=_positive_int, default=d.threads)
+    p.add_argument("--threads", type=_positive_int, default=d.threads, help="torch CPU threads")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--data-dir", type=Path, default=None, help="for library material names")
 
@@ -270,9 +274,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     fit.set_defaults(func=cmd_fit)
 
     batch = sub.add_parser("fit-batch", help="fit several materials at once (stacked networks)")
-    batch.add_argument("sources", nargs="+")
+    batch.add_argument("sources", nargs="+", help="the SOURCEs to fit, as for nbrdf fit")
     batch.add_argument("-o", "--output", required=True, type=Path, help="folder for the results")
-    batch.add_argument("--format", choices=["nbrdf.json", "nbrdf.bin", "h5"], default="nbrdf.json")
+    batch.add_argument(
+        "--format",
+        choices=["nbrdf.json", "nbrdf.bin", "h5"],
+        default="nbrdf.json",
+        help="weights format of the outputs",
+    )
     _add_fit_options(batch)
     batch.set_defaults(func=cmd_fit_batch)
 
@@ -287,7 +296,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="write polar lobe plots and renders (PNG) into this folder",
     )
-    ev.add_argument("--data-dir", type=Path, default=None)
+    ev.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     ev.set_defaults(func=cmd_eval)
 
 

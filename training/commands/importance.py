@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from training.commands import DATA_DIR_HELP, RESULTS_HELP
 from training.paths import default_results_dir
 
 
@@ -21,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     lab = sub.add_parser(
         "is-labels", help="fit Blinn-Phong and GGX sampling parameters of every library material"
     )
-    lab.add_argument("--data-dir", type=Path, default=None)
+    lab.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     lab.add_argument(
         "-o",
         "--output",
@@ -42,9 +43,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="default: training/default_bundle/importance_sampling.pt",
     )
-    tr.add_argument("--report", type=Path, default=default_results_dir() / "is_predictor.json")
-    tr.add_argument("--epochs", type=int, default=None)
-    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument(
+        "--report",
+        type=Path,
+        default=default_results_dir() / "is_predictor.json",
+        help="the test-split report (JSON; default in $NBRDF_RESULTS_DIR, else ./results)",
+    )
+    tr.add_argument("--epochs", type=int, default=None, help="training epochs")
+    tr.add_argument("--seed", type=int, default=0, help="seeds the init and the batch order")
     tr.add_argument(
         "--loss",
         choices=("variance", "mse"),
@@ -59,30 +65,41 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="also train on the RGL and Nielsen materials' labels (as the autoencoder does); "
         "their report rows are then training data",
     )
-    tr.add_argument("--data-dir", type=Path, default=None)
+    tr.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     tr.set_defaults(func=cmd_train)
 
     cv = sub.add_parser("is-convergence", help="Monte Carlo convergence benchmark of the samplers")
-    cv.add_argument("--scene", choices=("sphere-env", "veach", "all"), default="all")
+    cv.add_argument(
+        "--scene", choices=("sphere-env", "veach", "all"), default="all", help="scenes to render"
+    )
     cv.add_argument("--size", type=int, default=32, help="image width in pixels")
-    cv.add_argument("--max-spp", type=int, default=1024)
-    cv.add_argument("--ref-spp", type=int, default=4096)
+    cv.add_argument("--max-spp", type=int, default=1024, help="samples per pixel, at most")
+    cv.add_argument(
+        "--ref-spp", type=int, default=4096, help="samples per pixel of the reference render"
+    )
     cv.add_argument("--materials", nargs="*", default=None, help="default: the 20 test materials")
-    cv.add_argument("--out-dir", type=Path, default=default_results_dir())
-    cv.add_argument("--seed", type=int, default=0)
+    cv.add_argument("--out-dir", type=Path, default=default_results_dir(), help=RESULTS_HELP)
+    cv.add_argument("--seed", type=int, default=0, help="seeds the sample sequences")
     cv.add_argument(
         "--methods",
         nargs="*",
         default=None,
         help="subset of uniform cosine phong-fitted phong-predicted ggx-fitted ggx-predicted",
     )
-    cv.add_argument("--data-dir", type=Path, default=None)
+    cv.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
     cv.set_defaults(func=cmd_convergence)
 
     pp = sub.add_parser("is-params", help="print the sampling parameters of a material (JSON)")
     pp.add_argument("material", help="library material name")
-    pp.add_argument("--model", choices=("phong", "ggx"), default="phong")
-    pp.add_argument("--source", choices=("auto", "predicted", "fitted"), default="auto")
+    pp.add_argument(
+        "--model", choices=("phong", "ggx"), default="phong", help="the sampling lobe's model"
+    )
+    pp.add_argument(
+        "--source",
+        choices=("auto", "predicted", "fitted"),
+        default="auto",
+        help="fitted labels or the predictor's output (auto: fitted where the table has them)",
+    )
     pp.set_defaults(func=cmd_params)
 
 

@@ -7,6 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
+from training.commands import DATA_DIR_HELP, RESULTS_HELP
 from training.paths import REPO, default_results_dir
 
 
@@ -14,12 +15,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("stability", help="stability experiments and docs/stability.md")
     s = p.add_subparsers(dest="stability_command", metavar="SUBCOMMAND", required=True)
     num = s.add_parser("numerics", help="float32/float16 vs float64 evaluation of every material")
-    num.add_argument("--data-dir", type=Path, default=None)
-    num.add_argument("--results", type=Path, default=default_results_dir())
+    num.add_argument("--data-dir", type=Path, default=None, help=DATA_DIR_HELP)
+    num.add_argument("--results", type=Path, default=default_results_dir(), help=RESULTS_HELP)
     num.set_defaults(func=cmd_numerics)
     rep = s.add_parser("report", help="assemble docs/stability.md from the section files")
-    rep.add_argument("--results", type=Path, default=default_results_dir())
-    rep.add_argument("-o", "--output", type=Path, default=REPO / "docs" / "stability.md")
+    rep.add_argument("--results", type=Path, default=default_results_dir(), help=RESULTS_HELP)
+    rep.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=REPO / "docs" / "stability.md",
+        help="the report (default: the repo's docs/stability.md)",
+    )
     rep.set_defaults(func=cmd_report)
 
 

@@ -18,6 +18,10 @@ BENCHMARKS = {
     "gl": ("benchmarks.gl_costs", "moderngl cost of every LOD candidate (training/default_lod)"),
     "webgl": ("benchmarks.webgl", "WebGL2 frame times in headless Chromium"),
     "energy": ("benchmarks.energy_check", "accuracy of the energy check's albedo quadrature"),
+    "latent-attributes": (
+        "benchmarks.latent_attributes",
+        "attribute directions of the latent space on the test split",
+    ),
     "ae-ablation": (
         "benchmarks.ae_ablation",
         "autoencoder variants: test and train metrics (ae_ablation.json)",
@@ -28,6 +32,8 @@ BENCHMARKS = {
         "the fitting tables of docs/results.md from the fit_*.json files",
     ),
     "is-cost": ("benchmarks.is_cost", "per-sample cost of each sampling method"),
+    "inverse-rendering": ("benchmarks.inverse_rendering", "Mitsuba: recover a latent by rendering"),
+    "plugin-cost": ("benchmarks.plugin_cost", "Table 3: Mitsuba nbrdf plugin against roughplastic"),
     "is-decoded-labels": (
         "benchmarks.is_decoded_labels",
         "sampling labels of decoded against own networks",

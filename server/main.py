@@ -18,10 +18,21 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
+from server.api.docs_pages import install_docs
 from server.api.fast_render import RenderFastPath
 from server.api.methods import ApiMethods
 from server.api.openapi import install_openapi
-from server.api.routes import embedding, health, importance, latent, library, lod, materials, render
+from server.api.routes import (
+    embedding,
+    health,
+    importance,
+    latent,
+    latent_axes,
+    library,
+    lod,
+    materials,
+    render,
+)
 from server.errors import BodyLimitMiddleware, install_error_handlers
 from server.render.gl import default_rasterizer_threads
 from server.render.service import RenderService
@@ -132,11 +143,24 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version="0.1.0",
         summary="Neural BRDFs: materials, latent space, importance sampling, headless renders.",
         lifespan=lifespan,
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.settings = settings
+    install_docs(app)
     install_error_handlers(app)
     install_openapi(app, settings)
-    for module in (health, materials, latent, embedding, importance, render, library, lod):
+    for module in (
+        health,
+        materials,
+        latent,
+        latent_axes,
+        embedding,
+        importance,
+        render,
+        library,
+        lod,
+    ):
         app.include_router(module.router, prefix="/api")
 
     for name in glsl.SHARED:  # /glsl/nbrdf_mlp.glsl, /glsl/sphere_frame.glsl, ...

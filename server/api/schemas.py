@@ -257,3 +257,48 @@ class RenderIn(Strict):
 class ImportanceIn(Strict):
     latent: Latent
     model: Literal["phong", "ggx"] = "phong"
+
+
+class PrincipalAxisOut(BaseModel):
+    name: str
+    """pc1 ... pc8, by decreasing variance"""
+    vector: list[float]
+    """unit vector in latent space (latent_dim values)"""
+    scale: float
+    """latent length of one unit: sqrt(eigenvalue), one standard deviation of the training
+    latents along the axis"""
+    variance_fraction: float
+    """eigenvalue / trace of the covariance"""
+
+
+class AttributeAxisOut(BaseModel):
+    name: str
+    """glossiness | brightness | metallic"""
+    vector: list[float]
+    """unit vector in latent space along which the attribute grows"""
+    scale: float
+    """latent length of one unit: one standard deviation of the training latents along it"""
+    definition: str
+    """how the attribute is measured on a decoded network (training.latent_axes)"""
+    library_std: float
+    """the attribute's standard deviation over the bundle's materials"""
+    training_mean: float
+    training_std: float
+
+
+class LatentAxesOut(BaseModel):
+    """Directions of the latent space: ``latent + units * scale * vector`` moves a latent by
+    ``units`` standard deviations along an axis."""
+
+    latent_dim: int
+    mean: list[float]
+    """mean of the training latents"""
+    units: str
+    principal: list[PrincipalAxisOut]
+    attributes: list[AttributeAxisOut]
+    bundle_manifest_sha256: str
+    """sha256 of the bundle's manifest.json the axes were computed for"""
+    command: str
+    """the command that computed them"""
+    fit: dict[str, Any]
+    """how the attribute directions were fitted (split, ridge, leave-one-out validation)"""

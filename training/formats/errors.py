@@ -32,6 +32,18 @@ class OutputError(OSError):
         return self.args[0]
 
 
+def read_bounded(path: str | os.PathLike, max_bytes: int) -> bytes:
+    """The bytes of ``path``; FormatError when it is larger than ``max_bytes`` or unreadable."""
+    try:
+        size = os.path.getsize(path)
+        if size > max_bytes:
+            raise FormatError(path, f"file is {size} bytes, more than {max_bytes} allowed")
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as e:
+        raise FormatError(path, f"cannot read ({e.strerror or e})") from e
+
+
 def _reason(e: OSError) -> str:
     return e.strerror or str(e)
 

@@ -13,7 +13,7 @@ import os
 
 import numpy as np
 
-from training.formats.errors import FormatError, atomic_write_bytes
+from training.formats.errors import FormatError, atomic_write_bytes, read_bounded
 
 MAX_BYTES = 256 * 1024 * 1024
 """``read`` refuses larger files"""
@@ -64,12 +64,4 @@ def from_bytes(data: bytes, where: str = "<bytes>") -> np.ndarray:
 
 
 def read(path: str | os.PathLike) -> np.ndarray:
-    try:
-        size = os.path.getsize(path)
-        if size > MAX_BYTES:
-            raise FormatError(path, f"file is {size} bytes, more than {MAX_BYTES} allowed")
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as e:
-        raise FormatError(path, f"cannot read ({e.strerror or e})") from e
-    return from_bytes(data, str(path))
+    return from_bytes(read_bounded(path, MAX_BYTES), str(path))

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from training.formats.errors import FormatError, atomic_write_text
+from training.formats.errors import FormatError, atomic_write_text, read_bounded
 from training.messages import quoted
 from training.weights import NetworkWeights, WeightsError
 
@@ -251,11 +251,4 @@ def loads(text: str | bytes, where: str = "<string>") -> NetworkWeights:
 
 
 def read(path: str | os.PathLike) -> NetworkWeights:
-    try:
-        size = os.path.getsize(path)
-        if size > MAX_BYTES:
-            raise FormatError(path, f"file is {size} bytes, more than {MAX_BYTES} allowed")
-        with open(path, "rb") as f:
-            return loads(f.read(), str(path))
-    except OSError as e:
-        raise FormatError(path, f"cannot read ({e.strerror or e})") from e
+    return loads(read_bounded(path, MAX_BYTES), str(path))

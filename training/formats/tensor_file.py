@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from training.formats.errors import FormatError
+from training.formats.errors import FormatError, read_bounded
 from training.messages import quoted
 
 MAGIC = b"tensor_file\x00"
@@ -133,12 +133,4 @@ def parse(data: bytes, where: str) -> dict[str, Field]:
 def read(path: str | os.PathLike) -> dict[str, Field]:
     """Read and structurally check a tensor file -> {name: Field}; FormatError names the
     file and the problem."""
-    try:
-        size = os.path.getsize(path)
-        if size > MAX_BYTES:
-            raise FormatError(path, f"file is {size} bytes, more than {MAX_BYTES} allowed")
-        with open(path, "rb") as f:
-            data = f.read()
-    except OSError as e:
-        raise FormatError(path, f"cannot read ({e.strerror or e})") from e
-    return parse(data, os.fspath(path))
+    return parse(read_bounded(path, MAX_BYTES), os.fspath(path))

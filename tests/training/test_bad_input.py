@@ -348,7 +348,9 @@ PROPERTY_SETTINGS = settings(
 def test_truncated_files_fail_cleanly(inputs, fmt, draw):
     path, _ = inputs[fmt]
     data = path.read_bytes()
-    keep = draw.draw(st.integers(0, len(data) - 1), label="bytes kept")
+    # a JSON document ends at its closing brace: the newline after it is not part of it
+    content = len(data.rstrip()) if fmt == "nbrdf.json" else len(data)
+    keep = draw.draw(st.integers(0, content - 1), label="bytes kept")
     _check(data[:keep], path.name)
 
 

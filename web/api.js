@@ -148,3 +148,44 @@ export async function embedding(method) {
 export async function save(name, what) {
   return postJSON("/api/library", { name, ...what });
 }
+
+/** One material's entry (its latent, split, ...). @param {string} name @returns {Promise<MaterialInfo>} */
+export async function material(name) {
+  return (await request(`/api/materials/${encodeURIComponent(name)}`)).json();
+}
+
+/**
+ * @typedef {object} LatentAxis
+ * @property {string} name          pc1..pc8 | glossiness | brightness | metallic
+ * @property {number[]} vector      unit vector in the latent space
+ * @property {number} scale         one standard deviation of the training latents along it
+ * @property {number} [variance_fraction] principal axes: eigenvalue / trace
+ */
+
+/** @type {Promise<{principal: LatentAxis[], attributes: LatentAxis[]}> | null} */
+let axesCache = null;
+
+/** Principal axes and attribute directions of the latent space (fetched once). */
+export function latentAxes() {
+  if (!axesCache) {
+    axesCache = request("/api/latent-axes").then((r) => r.json());
+    axesCache.catch(() => { axesCache = null; });
+  }
+  return axesCache;
+}
+
+/** Decode a latent on the server. @param {number[]} latent @returns {Promise<{nbrdf: Nbrdf, flags: Record<string, unknown>}>} */
+export async function decode(latent) {
+  const out = await postJSON("/api/decode", { latent });
+  return { nbrdf: fromDocument(out.nbrdf, "/api/decode"), flags: out.flags };
+}
+
+/**
+ * New materials sampled from the training latents' Gaussian (around `near`'s latent, by `spread`).
+ * @param {{n: number, seed: number, near?: string, spread?: number}} p
+ * @returns {Promise<{distribution: string, materials: Array<{latent: number[], nbrdf: Nbrdf, flags: Record<string, unknown>}>}>}
+ */
+export async function generate(p) {
+  const out = await postJSON("/api/generate", p);
+  return { ...out, materials: out.materials.map((/** @type {any} */ m) => ({ ...m, nbrdf: fromDocument(m.nbrdf, "/api/generate") })) };
+}

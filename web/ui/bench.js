@@ -171,7 +171,8 @@ function installBadge() {
   title.after(badge);
   let seq = 0;
   const update = async () => {
-    const name = title.textContent?.trim();
+    // data-name: the material's name where the title is not one ("Generated material")
+    const name = (title.dataset.name ?? title.textContent)?.trim();
     if (!name || name === "—") { badge.textContent = ""; return; }
     const res = /** @type {HTMLSelectElement | null} */ (document.getElementById("resolution"));
     const px = Number(res?.value ?? 256);
@@ -185,7 +186,7 @@ function installBadge() {
       if (mine === seq) badge.textContent = `LOD: ${String(/** @type {any} */ (e)?.message ?? e)}`;
     }
   };
-  new MutationObserver(() => update()).observe(title, { childList: true, characterData: true, subtree: true });
+  new MutationObserver(() => update()).observe(title, { childList: true, characterData: true, subtree: true, attributes: true, attributeFilter: ["data-name"] });
   document.getElementById("resolution")?.addEventListener("change", () => update());
 }
 

@@ -15,6 +15,7 @@ import { lerpWeights } from "../gl/pack.js";
 import { SphereRenderer } from "../gl/sphere.js";
 import { SphereView } from "./sphere_view.js";
 import { note, message, busy } from "./status.js";
+import { flagWords } from "./latent.js";
 
 /** @typedef {import("../gl/pack.js").Nbrdf} Nbrdf */
 
@@ -199,8 +200,7 @@ export class InterpolateView {
     this.latentView.setMaterial(out.nbrdf, key, { preview: true });
     this.latent = out.latent;
     this.shown.latent = t;
-    const warn = Object.entries(out.flags).filter(([, v]) => v === true).map(([k]) => k.replaceAll("_", " "));
-    note($("interp-latent-note"), warn.length ? `flags: ${warn.join(", ")}` : "", "info");
+    note($("interp-latent-note"), flagWords(out.flags).join(". "), "info");
   }
 
   async _decodeQueued() {

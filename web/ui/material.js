@@ -11,6 +11,7 @@ import { packUbo, blockCounts, toDocument } from "../gl/pack.js";
 import { header, bakeWeights } from "../gl/shader_source.js";
 import { SphereView } from "./sphere_view.js";
 import { drawLobe, drawSlice } from "./lobe.js";
+import { LatentExplorer } from "./latent.js";
 import { showError, note, busy, message } from "./status.js";
 
 /** @typedef {import("../gl/pack.js").Nbrdf} Nbrdf */
@@ -18,11 +19,14 @@ import { showError, note, busy, message } from "./status.js";
 /** Exposure slider position (stops, -6..6) <-> multiplier. */
 const stopsToExposure = (/** @type {number} */ s) => Math.pow(2, s);
 
+/** After a latent slider's decode, the plots and downloads follow once the slider rests. */
+const PLOTS_DELAY_MS = 250;
+
 /** @param {string} id */
 const $ = (id) => /** @type {any} */ (document.getElementById(id));
 
 export class MaterialView {
-  /** @param {string} mlp the shared GLSL source @param {{onChange: () => void, features: {importance: boolean}}} opts */
+  /** @param {string} mlp the shared GLSL source @param {{onChange: () => void, features: {importance: boolean, bundle: boolean, why: string}}} opts */
   constructor(mlp, opts) {
     this.mlp = mlp;
     this.opts = opts;
@@ -55,6 +59,36 @@ export class MaterialView {
     $("save-form").addEventListener("submit", (/** @type {Event} */ ev) => { ev.preventDefault(); this._save(); });
     $("copy-glsl").addEventListener("click", () => this._copyGlsl());
     this._exposure();
+    /** the title shown for the material as opened (a generated one has no name) */
+    this.title = "";
+    /** @type {number[] | null} the latent the material was opened with (kept by Reset) */
+    this.ownLatent = null;
+    /** moved along the latent sliders: not the catalog material any more */
+    this.modified = false;
+    /** @type {ReturnType<typeof setTimeout> | undefined} */
+    this.plotsTimer = undefined;
+    this.explorer = new LatentExplorer(mlp, {
+      sphere: this.sphere,
+      features: { bundle: opts.features.bundle ?? true, why: opts.features.why ?? "" },
+      onDecoded: (nb, latent) => this._explored(nb, latent),
+      onReset: () => this._explored(null, null),
+      onOpen: (c) => this.show(c.nbrdf, c.key, c.latent, { title: "Generated material", flags: c.flags }),
+    });
+  }
+
+  /**
+   * A latent slider's decode is shown (nb, latent), or the material itself again (null, null):
+   * the lobe, slice, downloads and saving follow it, once the slider rests.
+   * @param {Nbrdf | null} nb @param {number[] | null} latent
+   */
+  _explored(nb, latent) {
+    const base = this.explorer.base.nb;
+    if (!base) return;
+    this.modified = Boolean(nb);
+    this.nb = nb ?? base;
+    this.latent = nb ? latent : this.ownLatent;
+    clearTimeout(this.plotsTimer);
+    this.plotsTimer = setTimeout(() => { this._plots(); this._downloads(); }, PLOTS_DELAY_MS);
   }
 
   /** @param {number} theta @param {number} phi */
@@ -75,6 +109,7 @@ export class MaterialView {
   /** Open a catalog material. @param {string} name */
   async open(name) {
     const section = $("material-view");
+    $("material-title").dataset.name = name;
     $("material-title").textContent = name;
     try {
       const nb = await busy(section, api.weights(name));
@@ -88,15 +123,24 @@ export class MaterialView {
   /**
    * Show given weights (a catalog material or an interpolated one).
    * @param {Nbrdf} nb @param {string} name @param {number[] | null} [latent] its latent, if decoded
+   * @param {{title?: string, flags?: Record<string, unknown> | null}} [opts] the title shown
+   *   (default: the name) and the flags of its decode (shown beside the sphere)
    */
-  show(nb, name, latent = null) {
+  show(nb, name, latent = null, opts = {}) {
     this.nb = nb;
     /** @type {number[] | null} saved with the material (the server then has its sampling parameters) */
     this.latent = latent;
+    this.ownLatent = latent;
+    this.modified = false;
+    clearTimeout(this.plotsTimer);
     this.name = name;
-    $("material-title").textContent = name;
+    this.title = opts.title ?? name;
+    // the name the server knows it by (the LOD badge follows it); none for a made one
+    $("material-title").dataset.name = name.includes("~") ? "" : name;
+    $("material-title").textContent = this.title;
     note($("material-note"), "");
     this.sphere.setMaterial(nb, name);
+    this.explorer.setBase(name, nb, latent, opts.flags ?? null);
     this._plots();
     this._downloads();
     $("save-name").value = `${name.replace(/[^A-Za-z0-9_.-]/g, "-").slice(0, 100)}-copy`;
@@ -154,7 +198,7 @@ export class MaterialView {
       ["GGX sampling parameters", api.importanceUrl(this.name, "ggx") + "&download=true"],
       ["Phong sampling parameters", api.importanceUrl(this.name, "phong") + "&download=true"],
     ];
-    const catalog = !this.name.includes("~");
+    const catalog = !this.name.includes("~") && !this.modified;
     if (!catalog && this.nb) {   // not on the server: the weights as a file made here
       const blob = new Blob([JSON.stringify(toDocument(this.nb))], { type: "application/json" });
       const a = document.createElement("a");

@@ -28,7 +28,7 @@ def rendered(page, selector: str, key_prefix: str, baked: bool = False) -> None:
         state = page.evaluate(
             "(sel) => { const c = document.querySelector(sel); const i = window.nbrdf?.interp;"
             " return { dataset: c ? {...c.dataset} : null, visibility: document.visibilityState,"
-            " interp: i ? { busy: i.latentBusy, next: i.latentNext && i.latentNext.t,"
+            " interp: i ? { busy: i.decodes.busy, next: i.decodes.next && i.decodes.next.t,"
             " seq: i.seq, shownSeq: i.shownSeq, shown: i.shown, grid: i.grid.size } : null,"
             " requests: performance.getEntriesByType('resource')"
             ".filter((e) => e.name.includes('/api/')).slice(-6)"

@@ -14,6 +14,7 @@ import * as api from "../api.js";
 import { lerpWeights } from "../gl/pack.js";
 import { SphereRenderer } from "../gl/sphere.js";
 import { SphereView } from "./sphere_view.js";
+import { LatestOnly } from "./latest_only.js";
 import { note, message, busy } from "./status.js";
 import { flagWords } from "./latent.js";
 
@@ -49,9 +50,8 @@ export class InterpolateView {
     this.latentOk = true;
     /** numbers the slider moves; the latest move waiting for the server (one request at a time) */
     this.seq = 0;
-    /** @type {{a: string, b: string, t: number, c: string, s: number, key: string, seq: number} | null} */
-    this.latentNext = null;
-    this.latentBusy = false;
+    /** @type {LatestOnly<{a: string, b: string, t: number, c: string, s: number, key: string, seq: number}>} */
+    this.decodes = new LatestOnly((job) => this._decode(job));
     /** the seq of the slider move whose decode the latent view shows */
     this.shownSeq = 0;
     /** @type {Map<number, Decoded>} decoded slider positions of `gridPair`, by k = t * GRID_STEPS */
@@ -186,12 +186,11 @@ export class InterpolateView {
     const seq = ++this.seq;
     const hit = c ? undefined : this._gridHit(a, b, t);
     if (hit) {
-      this.latentNext = null; // a move waiting for the server is older than this one
+      this.decodes.drop(); // a move waiting for the server is older than this one
       this._showDecoded(hit, this._key(), t, seq);
       return;
     }
-    this.latentNext = { a, b, t, c, s, key: this._key(), seq };
-    if (!this.latentBusy) this._decodeQueued();
+    this.decodes.push({ a, b, t, c, s, key: this._key(), seq });
   }
 
   /** @param {Decoded} out @param {string} key @param {number} t @param {number} seq */
@@ -201,18 +200,6 @@ export class InterpolateView {
     this.latent = out.latent;
     this.shown.latent = t;
     note($("interp-latent-note"), flagWords(out.flags).join(". "), "info");
-  }
-
-  async _decodeQueued() {
-    this.latentBusy = true;
-    try {
-      for (let job = this.latentNext; job; job = this.latentNext) {
-        this.latentNext = null;
-        await this._decode(job);
-      }
-    } finally {
-      this.latentBusy = false;
-    }
   }
 
   /** @param {{a: string, b: string, t: number, c: string, s: number, key: string, seq: number}} job */

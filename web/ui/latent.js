@@ -16,6 +16,7 @@
  */
 import * as api from "../api.js";
 import { SphereRenderer } from "../gl/sphere.js";
+import { LatestOnly } from "./latest_only.js";
 import { note, message, busy } from "./status.js";
 
 /** @typedef {import("../gl/pack.js").Nbrdf} Nbrdf */
@@ -99,9 +100,8 @@ export class LatentExplorer {
     this.units = new Map();
     this.seq = 0;
     this.shownSeq = 0;
-    /** @type {DecodeJob | null} the latest move waiting for the server */
-    this.latentNext = null;
-    this.latentBusy = false;
+    /** @type {LatestOnly<DecodeJob>} one decode at a time, the latest move wins */
+    this.decodes = new LatestOnly((job) => this._decode(job));
     /** @type {{key: string, latent: number[] | null, flags: Record<string, unknown> | null}} what the sphere shows */
     this.shown = { key: "", latent: null, flags: null };
     /** the slider whose positions are decoded ahead, and the others' positions then ("" none) */
@@ -130,7 +130,7 @@ export class LatentExplorer {
   async setBase(name, nb, latent, flags = null) {
     const generation = ++this.generation;
     this.base = { name, nb, latent, flags };
-    this.latentNext = null;
+    this.decodes.drop();
     this.shownSeq = ++this.seq;
     this.shown = { key: name, latent, flags };
     this.units.clear();
@@ -265,7 +265,7 @@ export class LatentExplorer {
     $("latent-state").textContent = moved.length ? "moved: " + moved.map(([k, u]) => `${k} ${formatUnits(u)}`).join(", ") : "";
     this.opts.sphere.hold();
     if (!moved.length) {
-      this.latentNext = null; // older moves waiting are dropped
+      this.decodes.drop(); // older moves waiting are dropped
       this.shownSeq = seq;
       this.shown = { key: base.name, latent: base.latent, flags: base.flags };
       this.opts.sphere.setMaterial(base.nb, base.name);
@@ -277,24 +277,11 @@ export class LatentExplorer {
     const latent = moveLatent(base.latent, this.axes, this.units);
     const hit = axis ? this._lineHit(axis, this.units.get(axis) ?? 0) : undefined;
     if (hit) {
-      this.latentNext = null; // a move waiting for the server is older than this one
+      this.decodes.drop(); // a move waiting for the server is older than this one
       this._show(hit, latent, key, seq);
       return;
     }
-    this.latentNext = { latent, key, seq, generation: this.generation };
-    if (!this.latentBusy) this._decodeQueued();
-  }
-
-  async _decodeQueued() {
-    this.latentBusy = true;
-    try {
-      for (let job = this.latentNext; job; job = this.latentNext) {
-        this.latentNext = null;
-        await this._decode(job);
-      }
-    } finally {
-      this.latentBusy = false;
-    }
+    this.decodes.push({ latent, key, seq, generation: this.generation });
   }
 
   /** @param {DecodeJob} job */
